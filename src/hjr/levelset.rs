@@ -1,0 +1,253 @@
+//! Level-set solver of the reach-avoid HJ PDE φ_τ + u_max(|φ_x| + |φ_y|) = 0, φ ← max(φ, −l):
+//! Lax-Friedrichs Hamiltonian, ENO2/WENO5 upwind derivatives, TVD-RK2/3, CFL step. T(x) is the
+//! first time the zero level set reaches x.
+
+use super::{Setup, SolveSettings, Spatial, Temporal, ValueGrid};
+use crate::dynamics::{goal_distance, unsafe_distance};
+use crate::scenario::Scenario;
+
+/// Ghost cells on each side (WENO5 needs three).
+const GHOST: usize = 3;
+
+/// A padded field and the scratch buffers of the right-hand side.
+struct Field {
+    nx: usize,
+    ny: usize,
+    /// Padded width and height.
+    pw: usize,
+    ph: usize,
+    hx: f64,
+    hy: f64,
+    u_max: f64,
+    spatial: Spatial,
+    /// Scratch: one-sided differences along x and y on the padded grid.
+    dx: Vec<f64>,
+    dy: Vec<f64>,
+}
+
+impl Field {
+    fn pidx(&self, i: usize, j: usize) -> usize {
+        (j + GHOST) * self.pw + i + GHOST
+    }
+
+    /// Fills ghost cells by linear extrapolation from the two nearest interior nodes.
+    fn fill_ghosts(&self, p: &mut [f64]) {
+        let (pw, ph) = (self.pw, self.ph);
+        for j in GHOST..GHOST + self.ny {
+            let row = j * pw;
+            let (a, b) = (p[row + GHOST], p[row + GHOST + 1]);
+            for g in 0..GHOST {
+                p[row + g] = a + (GHOST - g) as f64 * (a - b);
+            }
+            let last = row + GHOST + self.nx - 1;
+            let (a, b) = (p[last], p[last - 1]);
+            for g in 1..=GHOST {
+                p[last + g] = a + g as f64 * (a - b);
+            }
+        }
+        for i in 0..pw {
+            let (a, b) = (p[GHOST * pw + i], p[(GHOST + 1) * pw + i]);
+            for g in 0..GHOST {
+                p[g * pw + i] = a + (GHOST - g) as f64 * (a - b);
+            }
+            let last = (GHOST + self.ny - 1) * pw + i;
+            let (a, b) = (p[last], p[last - pw]);
+            for g in 1..=GHOST {
+                p[last + g * pw] = a + g as f64 * (a - b);
+            }
+        }
+        debug_assert_eq!(p.len(), pw * ph);
+    }
+
+    /// Right-hand side L(φ) = −Ĥ_LF(φ⁻, φ⁺) at the interior nodes of the padded field `p`
+    /// (ghosts already filled), written into `out` (padded layout, interior only).
+    fn rate(&mut self, p: &[f64], out: &mut [f64]) {
+        let (pw, ph) = (self.pw, self.ph);
+        let (ihx, ihy) = (1.0 / self.hx, 1.0 / self.hy);
+        // dx[k] = (φ_k − φ_{k−1})/hx, dy[k] = (φ_k − φ_{k−pw})/hy.
+        for j in 0..ph {
+            let row = j * pw;
+            self.dx[row] = 0.0;
+            for i in 1..pw {
+                self.dx[row + i] = (p[row + i] - p[row + i - 1]) * ihx;
+            }
+        }
+        for i in 0..pw {
+            self.dy[i] = 0.0;
+        }
+        for k in pw..pw * ph {
+            self.dy[k] = (p[k] - p[k - pw]) * ihy;
+        }
+        let u = self.u_max;
+        for j in 0..self.ny {
+            for i in 0..self.nx {
+                let k = self.pidx(i, j);
+                let (xm, xp) = one_sided(self.spatial, &self.dx, k, 1);
+                let (ym, yp) = one_sided(self.spatial, &self.dy, k, pw);
+                // Lax-Friedrichs: H(p̄) − α(p⁺ − p⁻)/2 with α = u_max on each axis.
+                let h = u * (0.5 * (xm + xp)).abs() + u * (0.5 * (ym + yp)).abs()
+                    - 0.5 * u * (xp - xm)
+                    - 0.5 * u * (yp - ym);
+                out[k] = -h;
+            }
+        }
+    }
+}
+
+/// ENO selection: the argument of smaller magnitude.
+#[inline]
+fn eno_pick(a: f64, b: f64) -> f64 {
+    if a.abs() <= b.abs() { a } else { b }
+}
+
+/// One WENO5 reconstruction from five differences (Jiang–Peng weights).
+#[inline]
+fn weno5(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
+    let p1 = v1 / 3.0 - 7.0 * v2 / 6.0 + 11.0 * v3 / 6.0;
+    let p2 = -v2 / 6.0 + 5.0 * v3 / 6.0 + v4 / 3.0;
+    let p3 = v3 / 3.0 + 5.0 * v4 / 6.0 - v5 / 6.0;
+    let s1 = 13.0 / 12.0 * (v1 - 2.0 * v2 + v3).powi(2) + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3).powi(2);
+    let s2 = 13.0 / 12.0 * (v2 - 2.0 * v3 + v4).powi(2) + 0.25 * (v2 - v4).powi(2);
+    let s3 = 13.0 / 12.0 * (v3 - 2.0 * v4 + v5).powi(2) + 0.25 * (3.0 * v3 - 4.0 * v4 + v5).powi(2);
+    let vmax = v1 * v1 + v2 * v2 + v3 * v3 + v4 * v4 + v5 * v5;
+    let eps = 1e-6 * vmax + 1e-99;
+    let a1 = 0.1 / (s1 + eps).powi(2);
+    let a2 = 0.6 / (s2 + eps).powi(2);
+    let a3 = 0.3 / (s3 + eps).powi(2);
+    (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
+}
+
+/// Left (D⁻) and right (D⁺) derivative at padded index `k`, stride `s`, from the backward
+/// differences `d` (d[k] = (φ_k − φ_{k−s})/h).
+#[inline]
+fn one_sided(spatial: Spatial, d: &[f64], k: usize, s: usize) -> (f64, f64) {
+    match spatial {
+        Spatial::Eno2 => {
+            let (dm1, d0, d1, d2) = (d[k - s], d[k], d[k + s], d[k + 2 * s]);
+            let minus = d0 + 0.5 * eno_pick(d0 - dm1, d1 - d0);
+            let plus = d1 - 0.5 * eno_pick(d1 - d0, d2 - d1);
+            (minus, plus)
+        }
+        Spatial::Weno5 => {
+            let (dm2, dm1, d0, d1, d2, d3) = (
+                d[k - 2 * s],
+                d[k - s],
+                d[k],
+                d[k + s],
+                d[k + 2 * s],
+                d[k + 3 * s],
+            );
+            let minus = weno5(dm2, dm1, d0, d1, d2);
+            let plus = weno5(d3, d2, d1, d0, dm1);
+            (minus, plus)
+        }
+    }
+}
+
+pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> ValueGrid {
+    let g = setup.grid;
+    let (nx, ny) = (g.nx, g.ny);
+    let pw = nx + 2 * GHOST;
+    let ph = ny + 2 * GHOST;
+    let mut f = Field {
+        nx,
+        ny,
+        pw,
+        ph,
+        hx: g.hx,
+        hy: g.hy,
+        u_max: settings.u_max,
+        spatial: settings.spatial,
+        dx: vec![0.0; pw * ph],
+        dy: vec![0.0; pw * ph],
+    };
+    let rd = s.unsafe_radius();
+    // Obstacle term −l (positive inside the unsafe discs), at the padded interior.
+    let mut obst = vec![f64::NEG_INFINITY; pw * ph];
+    let mut phi = vec![0.0; pw * ph];
+    for j in 0..ny {
+        for i in 0..nx {
+            let p = g.node(i, j);
+            let k = f.pidx(i, j);
+            let l = unsafe_distance(p, &s.obstacles, rd);
+            obst[k] = -l;
+            phi[k] = goal_distance(p, s).max(-l);
+        }
+    }
+    let mut t = setup.init.clone();
+    for (k, v) in t.iter_mut().enumerate() {
+        let (i, j) = (k % nx, k / nx);
+        if v.is_infinite() && phi[f.pidx(i, j)] <= 0.0 && !setup.unsafe_node[k] {
+            *v = 0.0;
+        }
+    }
+    let dt = settings.cfl / (settings.u_max / g.hx + settings.u_max / g.hy);
+    let patience = 3.0 * g.hx.max(g.hy) / settings.u_max;
+    let clamp = |p: &mut [f64]| {
+        for (v, o) in p.iter_mut().zip(&obst) {
+            if *v < *o {
+                *v = *o;
+            }
+        }
+    };
+    let mut rate = vec![0.0; pw * ph];
+    let mut s1 = vec![0.0; pw * ph];
+    let mut s2 = vec![0.0; pw * ph];
+    let mut tau = 0.0;
+    let mut last_change = 0.0;
+    let mut work = 0u64;
+    let interior = (nx * ny) as u64;
+    while tau < settings.max_time && tau - last_change <= patience {
+        f.fill_ghosts(&mut phi);
+        f.rate(&phi, &mut rate);
+        for k in 0..pw * ph {
+            s1[k] = phi[k] + dt * rate[k];
+        }
+        clamp(&mut s1);
+        f.fill_ghosts(&mut s1);
+        f.rate(&s1, &mut rate);
+        match settings.temporal {
+            Temporal::Rk2 => {
+                for k in 0..pw * ph {
+                    s2[k] = 0.5 * phi[k] + 0.5 * (s1[k] + dt * rate[k]);
+                }
+                clamp(&mut s2);
+                work += 2 * interior;
+            }
+            Temporal::Rk3 => {
+                for k in 0..pw * ph {
+                    s2[k] = 0.75 * phi[k] + 0.25 * (s1[k] + dt * rate[k]);
+                }
+                clamp(&mut s2);
+                f.fill_ghosts(&mut s2);
+                f.rate(&s2, &mut rate);
+                for k in 0..pw * ph {
+                    s2[k] = phi[k] / 3.0 + 2.0 / 3.0 * (s2[k] + dt * rate[k]);
+                }
+                clamp(&mut s2);
+                work += 3 * interior;
+            }
+        }
+        // Tube: the reach set never shrinks. Record first arrivals.
+        for j in 0..ny {
+            for i in 0..nx {
+                let k = f.pidx(i, j);
+                let new = s2[k].min(phi[k]);
+                let n = j * nx + i;
+                if t[n].is_infinite() && new <= 0.0 && !setup.unsafe_node[n] {
+                    let old = phi[k];
+                    let frac = if old > 0.0 { old / (old - new) } else { 0.0 };
+                    t[n] = tau + dt * frac;
+                    last_change = tau + dt;
+                }
+                phi[k] = new;
+            }
+        }
+        tau += dt;
+    }
+    ValueGrid {
+        grid: g,
+        values: t,
+        work,
+    }
+}

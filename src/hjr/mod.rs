@@ -1,0 +1,342 @@
+//! Grid HJR ("conventional HJR"): minimum-time reach-avoid value T(x) on a node grid, by a
+//! level-set PDE solver or by fast sweeping, and the optimal-control lookup.
+
+mod levelset;
+mod policy;
+mod sweep;
+
+pub use policy::{HjrPolicy, PolicySettings};
+
+use crate::dynamics::{chebyshev_time_to_disc, segment_unsafe_distance, unsafe_distance};
+use crate::scenario::{Point, Scenario};
+use serde::{Deserialize, Serialize};
+
+/// Which grid method solves for T.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Time-dependent HJ PDE with the level-set toolbox scheme (Lax-Friedrichs, ENO2/WENO5, TVD-RK).
+    Levelset,
+    /// Fast sweeping (Gauss-Seidel, 4 orderings) of the steady equation, semi-Lagrangian 8-neighbour
+    /// update, exact for box control in free space.
+    Sweep,
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "levelset" => Ok(Method::Levelset),
+            "sweep" => Ok(Method::Sweep),
+            other => Err(format!("unknown method `{other}` (levelset|sweep)")),
+        }
+    }
+}
+
+impl Method {
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Levelset => "levelset",
+            Method::Sweep => "sweep",
+        }
+    }
+}
+
+/// Spatial derivative approximation of the level-set method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Spatial {
+    /// Second-order essentially non-oscillatory upwind differences.
+    Eno2,
+    /// Fifth-order weighted ENO (Jiang–Peng).
+    Weno5,
+}
+
+/// Time integrator of the level-set method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Temporal {
+    /// TVD Runge–Kutta of order 2 (Heun).
+    Rk2,
+    /// TVD Runge–Kutta of order 3 (Shu–Osher).
+    Rk3,
+}
+
+/// Why solver settings were refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolveError {
+    /// Too few or too many nodes per axis.
+    #[error("`nodes` must be between 3 and 4001 per axis, got {0}")]
+    Nodes(usize),
+    /// CFL number outside (0, 1].
+    #[error("`cfl` must be in (0, 1], got {0}")]
+    Cfl(f64),
+    /// Non-positive or non-finite bound.
+    #[error("`{0}` must be positive and finite")]
+    NonPositive(&'static str),
+}
+
+/// Settings of a grid solve. Defaults: sweep, 181 nodes, WENO5 + RK3, CFL 0.5, u_max 1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SolveSettings {
+    /// The method.
+    pub method: Method,
+    /// Nodes per axis (the same count on both axes; spacing W/(n−1), H/(n−1)). Default 181.
+    pub nodes: usize,
+    /// Level set: spatial scheme. Default WENO5.
+    pub spatial: Spatial,
+    /// Level set: time integrator. Default RK3.
+    pub temporal: Temporal,
+    /// Level set: CFL number. Default 0.5.
+    pub cfl: f64,
+    /// Level set: largest time horizon, s; the solve also stops once the zero level set stops
+    /// moving. Default 1000.
+    pub max_time: f64,
+    /// Control bound per axis, m/s. Default 1.
+    pub u_max: f64,
+}
+
+impl Default for SolveSettings {
+    fn default() -> Self {
+        Self {
+            method: Method::Sweep,
+            nodes: 181,
+            spatial: Spatial::Weno5,
+            temporal: Temporal::Rk3,
+            cfl: 0.5,
+            max_time: 1000.0,
+            u_max: 1.0,
+        }
+    }
+}
+
+impl SolveSettings {
+    /// Settings for `method` with `nodes` per axis, other fields default.
+    pub fn new(method: Method, nodes: usize) -> Self {
+        Self {
+            method,
+            nodes,
+            ..Self::default()
+        }
+    }
+
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), SolveError> {
+        if !(3..=4001).contains(&self.nodes) {
+            return Err(SolveError::Nodes(self.nodes));
+        }
+        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
+            return Err(SolveError::Cfl(self.cfl));
+        }
+        if !(self.max_time > 0.0 && self.max_time.is_finite()) {
+            return Err(SolveError::NonPositive("max_time"));
+        }
+        if !(self.u_max > 0.0 && self.u_max.is_finite()) {
+            return Err(SolveError::NonPositive("u_max"));
+        }
+        Ok(())
+    }
+}
+
+/// A uniform node grid over the world: x_i = i·W/(n−1), y_j = j·H/(n−1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    /// Nodes along x.
+    pub nx: usize,
+    /// Nodes along y.
+    pub ny: usize,
+    /// Spacing along x, m.
+    pub hx: f64,
+    /// Spacing along y, m.
+    pub hy: f64,
+}
+
+impl Grid {
+    /// The grid with `nodes` per axis over a world of size `world`.
+    pub fn new(world: Point, nodes: usize) -> Self {
+        let n = nodes.max(2);
+        Self {
+            nx: n,
+            ny: n,
+            hx: world[0] / (n - 1) as f64,
+            hy: world[1] / (n - 1) as f64,
+        }
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Whether the grid has no nodes (never, for a constructed grid).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Flat index of node (i, j).
+    pub fn idx(&self, i: usize, j: usize) -> usize {
+        j * self.nx + i
+    }
+
+    /// Position of node (i, j).
+    pub fn node(&self, i: usize, j: usize) -> Point {
+        [i as f64 * self.hx, j as f64 * self.hy]
+    }
+}
+
+/// T at the nodes of a grid (s); `f64::INFINITY` where unsafe or unreachable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValueGrid {
+    /// The grid.
+    pub grid: Grid,
+    /// Values, row-major with y_j rows (index j·nx + i).
+    pub values: Vec<f64>,
+    /// Work done by the solve: node updates (sweep) or node-stage updates (level set). The
+    /// deterministic cost that the modelled compute latency is built on.
+    pub work: u64,
+}
+
+impl ValueGrid {
+    /// Value at node (i, j).
+    pub fn at(&self, i: usize, j: usize) -> f64 {
+        self.values[self.grid.idx(i, j)]
+    }
+
+    /// Bilinear interpolation at `p` over the finite corners of its cell (weights renormalised);
+    /// ∞ when all four corners are infinite or `p` is outside the grid.
+    pub fn interpolate(&self, p: Point) -> f64 {
+        let g = &self.grid;
+        let fx = p[0] / g.hx;
+        let fy = p[1] / g.hy;
+        let (wmax, hmax) = ((g.nx - 1) as f64, (g.ny - 1) as f64);
+        if !(fx >= -1e-9 && fy >= -1e-9 && fx <= wmax + 1e-9 && fy <= hmax + 1e-9) {
+            return f64::INFINITY;
+        }
+        let fx = fx.clamp(0.0, wmax);
+        let fy = fy.clamp(0.0, hmax);
+        let i = (fx.floor() as usize).min(g.nx - 2);
+        let j = (fy.floor() as usize).min(g.ny - 2);
+        let (tx, ty) = (fx - i as f64, fy - j as f64);
+        let corners = [
+            (self.at(i, j), (1.0 - tx) * (1.0 - ty)),
+            (self.at(i + 1, j), tx * (1.0 - ty)),
+            (self.at(i, j + 1), (1.0 - tx) * ty),
+            (self.at(i + 1, j + 1), tx * ty),
+        ];
+        let (mut sum, mut wsum) = (0.0, 0.0);
+        for (v, w) in corners {
+            if v.is_finite() {
+                sum += v * w;
+                wsum += w;
+            }
+        }
+        if wsum > 1e-12 {
+            sum / wsum
+        } else if corners.iter().any(|(v, _)| v.is_finite()) {
+            // `p` sits on a node or edge whose own weight is zero: take the nearest finite corner.
+            corners
+                .iter()
+                .filter(|(v, _)| v.is_finite())
+                .map(|(v, _)| *v)
+                .fold(f64::INFINITY, f64::min)
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// ∇T at `p` by central differences of the interpolant with step one grid spacing (one-sided
+    /// where one side is infinite); `None` where T is infinite.
+    pub fn gradient(&self, p: Point) -> Option<Point> {
+        let c = self.interpolate(p);
+        if !c.is_finite() {
+            return None;
+        }
+        let h = [self.grid.hx, self.grid.hy];
+        let mut g = [0.0; 2];
+        for k in 0..2 {
+            let mut a = p;
+            let mut b = p;
+            a[k] -= h[k];
+            b[k] += h[k];
+            let (va, vb) = (self.interpolate(a), self.interpolate(b));
+            g[k] = match (va.is_finite(), vb.is_finite()) {
+                (true, true) => (vb - va) / (2.0 * h[k]),
+                (true, false) => (c - va) / h[k],
+                (false, true) => (vb - c) / h[k],
+                (false, false) => 0.0,
+            };
+        }
+        Some(g)
+    }
+
+    /// Writes the documented CSV layout: one line per y_j (j = 0 first), one column per x_i, `inf`
+    /// where infinite.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::with_capacity(self.values.len() * 8);
+        for j in 0..self.grid.ny {
+            for i in 0..self.grid.nx {
+                if i > 0 {
+                    out.push(',');
+                }
+                let v = self.at(i, j);
+                if v.is_finite() {
+                    out.push_str(&format!("{v:.6}"));
+                } else {
+                    out.push_str("inf");
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+/// Node classes shared by both methods.
+pub(crate) struct Setup {
+    /// The grid.
+    pub grid: Grid,
+    /// Node lies inside an unsafe disc.
+    pub unsafe_node: Vec<bool>,
+    /// Initial T: exact values in a band at the goal, ∞ elsewhere.
+    pub init: Vec<f64>,
+}
+
+/// Classifies the nodes: unsafe nodes, and the goal band (nodes within 1.5 cells of the goal disc
+/// whose straight segment to the goal is clear) initialised with the exact obstacle-free time.
+pub(crate) fn setup(s: &Scenario, settings: &SolveSettings) -> Setup {
+    let grid = Grid::new(s.world, settings.nodes);
+    let rd = s.unsafe_radius();
+    let band = 1.5 * grid.hx.max(grid.hy);
+    let mut unsafe_node = vec![false; grid.len()];
+    let mut init = vec![f64::INFINITY; grid.len()];
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let p = grid.node(i, j);
+            let k = grid.idx(i, j);
+            if unsafe_distance(p, &s.obstacles, rd) < 0.0 {
+                unsafe_node[k] = true;
+                continue;
+            }
+            let g = crate::scenario::dist(p, s.goal) - s.goal_radius;
+            if g <= band && segment_unsafe_distance(p, s.goal, &s.obstacles, rd) >= 0.0 {
+                init[k] = chebyshev_time_to_disc(p, s.goal, s.goal_radius, settings.u_max);
+            }
+        }
+    }
+    Setup {
+        grid,
+        unsafe_node,
+        init,
+    }
+}
+
+/// Solves for T on the grid of `settings` with the chosen method.
+pub fn solve(s: &Scenario, settings: &SolveSettings) -> Result<ValueGrid, SolveError> {
+    settings.validate()?;
+    let setup = setup(s, settings);
+    Ok(match settings.method {
+        Method::Sweep => sweep::solve(s, settings, setup),
+        Method::Levelset => levelset::solve(s, settings, setup),
+    })
+}

@@ -1,0 +1,10 @@
+//! neurohjr: Hamilton-Jacobi reachability obstacle avoidance, learned by a PINN and solved on a
+//! grid, headless (this library, the CLI, the tests) and in the browser (the app).
+
+pub mod dynamics;
+pub mod hjr;
+pub mod scenario;
+pub mod sim;
+
+pub use scenario::{Point, Scenario, ScenarioError};
+pub mod bench;

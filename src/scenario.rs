@@ -1,0 +1,342 @@
+//! The world: size, start, goal, circular obstacles; JSON I/O, validation and seeded generation.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// A point or vector in the plane, metres: `[x, y]`.
+pub type Point = [f64; 2];
+
+/// Largest number of obstacles a scenario may hold.
+pub const MAX_OBSTACLES: usize = 500;
+
+/// Names of the built-in scenarios, standing for the paper's three scenarios.
+pub const BUILTIN_NAMES: [&str; 3] = ["scenario-1", "scenario-2", "scenario-3"];
+
+/// Why a scenario was refused. Every variant names the field and the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// The text is not JSON, or a field has the wrong type.
+    #[error("scenario is not valid JSON: {0}")]
+    Json(String),
+    /// A number is NaN or infinite.
+    #[error("field `{field}` must be a finite number, got {value}")]
+    NonFinite {
+        /// The offending field, e.g. `obstacles[3]`.
+        field: String,
+        /// The value found.
+        value: f64,
+    },
+    /// A size or radius is zero or negative.
+    #[error("field `{field}` must be positive, got {value}")]
+    NonPositive {
+        /// The offending field.
+        field: String,
+        /// The value found.
+        value: f64,
+    },
+    /// A point lies outside the world rectangle `[0, W] × [0, H]`.
+    #[error("field `{field}` = ({x}, {y}) lies outside the world [0, {w}] × [0, {h}]")]
+    OutsideWorld {
+        /// The offending field.
+        field: String,
+        /// x coordinate.
+        x: f64,
+        /// y coordinate.
+        y: f64,
+        /// World width.
+        w: f64,
+        /// World height.
+        h: f64,
+    },
+    /// The start or goal lies inside an obstacle's unsafe disc.
+    #[error(
+        "field `{field}` lies inside the unsafe disc (radius {unsafe_radius} m) of obstacles[{obstacle}]"
+    )]
+    InsideUnsafe {
+        /// `start` or `goal`.
+        field: String,
+        /// Index of the obstacle.
+        obstacle: usize,
+        /// R + δ.
+        unsafe_radius: f64,
+    },
+    /// More obstacles than [`MAX_OBSTACLES`].
+    #[error("field `obstacles` holds {count} obstacles, at most {max} are allowed")]
+    TooManyObstacles {
+        /// Number found.
+        count: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// No built-in scenario of that name.
+    #[error("unknown built-in scenario `{0}` (known: scenario-1, scenario-2, scenario-3)")]
+    UnknownBuiltin(String),
+    /// Random generation could not place the obstacles.
+    #[error("could not place {0} obstacles without covering the start or goal")]
+    Placement(usize),
+}
+
+fn default_world() -> Point {
+    [45.0, 45.0]
+}
+fn default_start() -> Point {
+    [1.0, 1.0]
+}
+fn default_goal() -> Point {
+    [40.0, 40.0]
+}
+fn default_goal_radius() -> f64 {
+    0.5
+}
+fn default_obstacle_radius() -> f64 {
+    2.0
+}
+fn default_safety_margin() -> f64 {
+    1.0
+}
+
+/// A static planning problem. Field names are the JSON schema; every field is optional in JSON and
+/// takes the paper's value when missing. Unknown fields (`name`, `notes`, `seed`, …) are ignored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// World size `[W, H]` in metres; the world is `[0, W] × [0, H]`. Default `[45, 45]`.
+    #[serde(default = "default_world")]
+    pub world: Point,
+    /// Start position. Default `(1, 1)`.
+    #[serde(default = "default_start")]
+    pub start: Point,
+    /// Goal position. Default `(40, 40)`.
+    #[serde(default = "default_goal")]
+    pub goal: Point,
+    /// The goal is reached within this distance, metres. Default 0.5.
+    #[serde(default = "default_goal_radius")]
+    pub goal_radius: f64,
+    /// Physical obstacle radius R, metres. Default 2.
+    #[serde(default = "default_obstacle_radius")]
+    pub obstacle_radius: f64,
+    /// Safety margin δ, metres; the unsafe radius is R_d = R + δ. Default 1.
+    #[serde(default = "default_safety_margin")]
+    pub safety_margin: f64,
+    /// Obstacle centres. Default none.
+    #[serde(default)]
+    pub obstacles: Vec<Point>,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            world: default_world(),
+            start: default_start(),
+            goal: default_goal(),
+            goal_radius: default_goal_radius(),
+            obstacle_radius: default_obstacle_radius(),
+            safety_margin: default_safety_margin(),
+            obstacles: Vec::new(),
+        }
+    }
+}
+
+/// How random obstacle centres are drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Placement {
+    /// Uniform over the world.
+    Uniform,
+    /// Uniform over a band of this half-width (metres) around the start–goal segment, so that the
+    /// obstacles clutter the straight path (the paper's "cluttered environment").
+    Corridor(f64),
+}
+
+impl Scenario {
+    /// The unsafe radius R_d = R + δ.
+    pub fn unsafe_radius(&self) -> f64 {
+        self.obstacle_radius + self.safety_margin
+    }
+
+    /// Parses and validates a scenario from JSON text.
+    pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario =
+            serde_json::from_str(text).map_err(|e| ScenarioError::Json(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Serialises to pretty JSON in the documented schema.
+    pub fn to_json(&self) -> String {
+        // A struct of plain numbers always serialises.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Checks every field; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let finite = |field: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(ScenarioError::NonFinite {
+                    field: field.to_string(),
+                    value: v,
+                })
+            }
+        };
+        for (i, name) in ["world[0]", "world[1]"].iter().enumerate() {
+            finite(name, self.world[i])?;
+        }
+        for (i, name) in ["start[0]", "start[1]"].iter().enumerate() {
+            finite(name, self.start[i])?;
+        }
+        for (i, name) in ["goal[0]", "goal[1]"].iter().enumerate() {
+            finite(name, self.goal[i])?;
+        }
+        finite("goal_radius", self.goal_radius)?;
+        finite("obstacle_radius", self.obstacle_radius)?;
+        finite("safety_margin", self.safety_margin)?;
+        for (i, o) in self.obstacles.iter().enumerate() {
+            finite(&format!("obstacles[{i}][0]"), o[0])?;
+            finite(&format!("obstacles[{i}][1]"), o[1])?;
+        }
+        let positive = |field: &str, v: f64| {
+            if v > 0.0 {
+                Ok(())
+            } else {
+                Err(ScenarioError::NonPositive {
+                    field: field.to_string(),
+                    value: v,
+                })
+            }
+        };
+        positive("world[0]", self.world[0])?;
+        positive("world[1]", self.world[1])?;
+        positive("goal_radius", self.goal_radius)?;
+        positive("obstacle_radius", self.obstacle_radius)?;
+        if self.safety_margin < 0.0 {
+            return Err(ScenarioError::NonPositive {
+                field: "safety_margin".into(),
+                value: self.safety_margin,
+            });
+        }
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(ScenarioError::TooManyObstacles {
+                count: self.obstacles.len(),
+                max: MAX_OBSTACLES,
+            });
+        }
+        let [w, h] = self.world;
+        let inside = |field: &str, p: Point| {
+            if (0.0..=w).contains(&p[0]) && (0.0..=h).contains(&p[1]) {
+                Ok(())
+            } else {
+                Err(ScenarioError::OutsideWorld {
+                    field: field.to_string(),
+                    x: p[0],
+                    y: p[1],
+                    w,
+                    h,
+                })
+            }
+        };
+        inside("start", self.start)?;
+        inside("goal", self.goal)?;
+        for (i, o) in self.obstacles.iter().enumerate() {
+            inside(&format!("obstacles[{i}]"), *o)?;
+        }
+        let rd = self.unsafe_radius();
+        for (field, p) in [("start", self.start), ("goal", self.goal)] {
+            if let Some(i) = self.obstacles.iter().position(|o| dist(*o, p) < rd) {
+                return Err(ScenarioError::InsideUnsafe {
+                    field: field.into(),
+                    obstacle: i,
+                    unsafe_radius: rd,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Seeded random scenario with the paper's defaults and `n` obstacles. The same seed gives the
+    /// same scenario on every platform (ChaCha8 and only `f64` draws).
+    pub fn random(seed: u64, n: usize, placement: Placement) -> Result<Self, ScenarioError> {
+        let mut s = Scenario::default();
+        s.obstacles = random_obstacles(&s, seed, n, placement)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// One of the three built-in scenarios (`scenario-1`, `scenario-2`, `scenario-3`): 10 obstacles
+    /// each in a 7 m corridor around the diagonal, with fixed seeds.
+    pub fn builtin(name: &str) -> Result<Self, ScenarioError> {
+        let seed = match name {
+            "scenario-1" => 11,
+            "scenario-2" => 22,
+            "scenario-3" => 33,
+            other => return Err(ScenarioError::UnknownBuiltin(other.to_string())),
+        };
+        Scenario::random(seed, 10, Placement::Corridor(7.0))
+    }
+
+    /// A short stable hash of the scenario's content (FNV-1a over its JSON), for caches and models.
+    pub fn content_hash(&self) -> String {
+        let json = serde_json::to_string(self).unwrap_or_default();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in json.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}
+
+/// Draws `n` obstacle centres for scenario `s` whose unsafe discs cover neither the start nor the
+/// goal disc.
+pub fn random_obstacles(
+    s: &Scenario,
+    seed: u64,
+    n: usize,
+    placement: Placement,
+) -> Result<Vec<Point>, ScenarioError> {
+    if n > MAX_OBSTACLES {
+        return Err(ScenarioError::TooManyObstacles {
+            count: n,
+            max: MAX_OBSTACLES,
+        });
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let rd = s.unsafe_radius();
+    let [w, h] = s.world;
+    let keep_clear = rd + s.goal_radius + 0.5;
+    let mut out = Vec::with_capacity(n);
+    let mut tries = 0usize;
+    while out.len() < n {
+        tries += 1;
+        if tries > 10_000 * (n + 1) {
+            return Err(ScenarioError::Placement(n));
+        }
+        let p = match placement {
+            Placement::Uniform => [rng.random::<f64>() * w, rng.random::<f64>() * h],
+            Placement::Corridor(half) => {
+                let d = [s.goal[0] - s.start[0], s.goal[1] - s.start[1]];
+                let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
+                let t: f64 = rng.random();
+                let off = (rng.random::<f64>() * 2.0 - 1.0) * half;
+                let (nx, ny) = (-d[1] / len, d[0] / len);
+                [
+                    s.start[0] + t * d[0] + off * nx,
+                    s.start[1] + t * d[1] + off * ny,
+                ]
+            }
+        };
+        if !(0.0..=w).contains(&p[0]) || !(0.0..=h).contains(&p[1]) {
+            continue;
+        }
+        if dist(p, s.start) < keep_clear || dist(p, s.goal) < keep_clear {
+            continue;
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// Euclidean distance between two points.
+pub fn dist(a: Point, b: Point) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}

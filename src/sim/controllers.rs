@@ -1,0 +1,138 @@
+//! The grid-based controllers: straight line, and conventional HJR that replans on new obstacles.
+
+use super::{ControlOutput, Controller, Mode, Observation};
+use crate::dynamics::BoxDynamics;
+use crate::hjr::{self, HjrPolicy, Method, PolicySettings, SolveSettings};
+use crate::scenario::Point;
+
+/// Straight line to the goal at the full box speed along that line.
+#[derive(Debug, Clone, Default)]
+pub struct StraightController {
+    /// Vehicle model (u_max, Δt).
+    pub dynamics: BoxDynamics,
+}
+
+/// The straight-line command from `p` to `goal`: the direction scaled so its larger component is
+/// u_max, shortened so one step does not overshoot the goal.
+pub fn straight_control(p: Point, goal: Point, dynamics: &BoxDynamics) -> Point {
+    let d = [goal[0] - p[0], goal[1] - p[1]];
+    let linf = d[0].abs().max(d[1].abs());
+    if linf <= 1e-12 {
+        return [0.0, 0.0];
+    }
+    let full = dynamics.u_max / linf;
+    let reach = 1.0 / dynamics.dt;
+    let s = full.min(reach);
+    [d[0] * s, d[1] * s]
+}
+
+impl Controller for StraightController {
+    fn name(&self) -> &str {
+        "straight"
+    }
+    fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
+        ControlOutput::simple(
+            straight_control(obs.position, obs.map.goal, &self.dynamics),
+            Mode::Straight,
+        )
+    }
+}
+
+/// Settings of the conventional HJR controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HjrControllerSettings {
+    /// Grid method. Default level set (the paper's conventional solver).
+    pub method: Method,
+    /// Grid spacing, metres. Default 0.5.
+    pub spacing: f64,
+    /// Policy dead band. Default 0.05.
+    pub policy: PolicySettings,
+}
+
+impl Default for HjrControllerSettings {
+    fn default() -> Self {
+        Self {
+            method: Method::Levelset,
+            spacing: 0.5,
+            policy: PolicySettings::default(),
+        }
+    }
+}
+
+/// Conventional HJR: re-solves T on a coarse grid with the known obstacles whenever the map
+/// changes, then follows u*.
+#[derive(Debug, Clone)]
+pub struct HjrController {
+    /// Settings.
+    pub settings: HjrControllerSettings,
+    /// Vehicle model.
+    pub dynamics: BoxDynamics,
+    policy: Option<HjrPolicy>,
+    version: u64,
+    /// Number of solves so far.
+    pub solves: usize,
+}
+
+impl HjrController {
+    /// A controller with these settings.
+    pub fn new(settings: HjrControllerSettings, dynamics: BoxDynamics) -> Self {
+        Self {
+            settings,
+            dynamics,
+            policy: None,
+            version: 0,
+            solves: 0,
+        }
+    }
+
+    /// The current plan's value grid, if any.
+    pub fn value(&self) -> Option<&hjr::ValueGrid> {
+        self.policy.as_ref().map(|p| &p.value)
+    }
+}
+
+impl Controller for HjrController {
+    fn name(&self) -> &str {
+        "hjr"
+    }
+    fn reset(&mut self) {
+        self.policy = None;
+        self.version = 0;
+        self.solves = 0;
+    }
+    fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
+        let mut replanned = false;
+        let mut work = 0;
+        if self.policy.is_none() || obs.map_version != self.version {
+            let longest = obs.map.world[0].max(obs.map.world[1]);
+            let nodes = ((longest / self.settings.spacing).round() as usize + 1).clamp(3, 4001);
+            let mut st = SolveSettings::new(self.settings.method, nodes);
+            st.u_max = self.dynamics.u_max;
+            // Settings built here are always valid; fall back to holding still if not.
+            match hjr::solve(obs.map, &st) {
+                Ok(v) => {
+                    work = v.work;
+                    self.policy = Some(HjrPolicy {
+                        value: v,
+                        settings: self.settings.policy,
+                    });
+                }
+                Err(_) => return ControlOutput::simple([0.0, 0.0], Mode::Hold),
+            }
+            self.version = obs.map_version;
+            self.solves += 1;
+            replanned = true;
+        }
+        let rd = obs.map.unsafe_radius();
+        let u = self.policy.as_ref().and_then(|p| {
+            p.control(obs.position, &obs.map.obstacles, rd, &self.dynamics)
+        });
+        ControlOutput {
+            u: u.unwrap_or([0.0, 0.0]),
+            mode: Mode::Hjr,
+            replanned,
+            work,
+            unreachable: u.is_none(),
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! Simulation: the sensor, the `Controller` trait and its grid-based controllers, the rollout loop
+//! and its metrics.
+
+mod controllers;
+mod rollout;
+mod sensor;
+
+pub use controllers::{HjrController, HjrControllerSettings, StraightController};
+pub use rollout::{Latency, Metrics, Reason, RolloutConfig, RunRecord, TraceStep, rollout};
+pub use sensor::Sensor;
+
+use crate::scenario::{Point, Scenario};
+use serde::{Deserialize, Serialize};
+
+/// Which law produced a step's control (the app colours the trace by it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Straight line to the goal.
+    Straight,
+    /// NeuroHJR network control (avoidance).
+    Neural,
+    /// Grid HJR optimal control.
+    Hjr,
+    /// Holding still while a plan is computed (latency model).
+    Hold,
+}
+
+/// What a controller sees at one step.
+#[derive(Debug, Clone, Copy)]
+pub struct Observation<'a> {
+    /// Simulation time, s.
+    pub t: f64,
+    /// Vehicle position.
+    pub position: Point,
+    /// The map as known so far: the scenario with only the sensed obstacles, at their sensed
+    /// positions.
+    pub map: &'a Scenario,
+    /// Increases by one each time a new obstacle is sensed.
+    pub map_version: u64,
+}
+
+/// A controller's answer for one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput {
+    /// Velocity command (clamped to the box by the dynamics).
+    pub u: Point,
+    /// Which law produced it.
+    pub mode: Mode,
+    /// A new plan was computed at this step (for the latency model).
+    pub replanned: bool,
+    /// Deterministic work of this step's computation (grid node updates, network evaluations),
+    /// for the modelled latency.
+    pub work: u64,
+    /// The controller finds the goal unreachable from here.
+    pub unreachable: bool,
+}
+
+impl ControlOutput {
+    /// A plain command with no plan, no work and a reachable goal.
+    pub fn simple(u: Point, mode: Mode) -> Self {
+        Self {
+            u,
+            mode,
+            replanned: false,
+            work: 0,
+            unreachable: false,
+        }
+    }
+}
+
+/// One capability: turn an observation into a control.
+pub trait Controller {
+    /// Short name used by the CLI, the tables and the log lines.
+    fn name(&self) -> &str;
+    /// Forgets any state from an earlier run.
+    fn reset(&mut self) {}
+    /// The control for this step.
+    fn control(&mut self, obs: &Observation<'_>) -> ControlOutput;
+}

@@ -1,0 +1,223 @@
+//! The rollout loop: sense, control, step, check; with a time limit, an optional compute-latency
+//! model, and the run's metrics.
+
+use super::{Controller, Mode, Observation, Sensor};
+use crate::dynamics::{BoxDynamics, goal_distance, segment_point_distance};
+use crate::scenario::{Point, Scenario};
+use serde::{Deserialize, Serialize};
+use web_time::Instant;
+
+/// How replanning time stalls the vehicle (it holds still, u = 0, while a plan is computed).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Latency {
+    /// Only motion time counts.
+    #[default]
+    None,
+    /// The wall time of each replanning step on this machine.
+    Measured,
+    /// A deterministic cost: the step's work units × this many seconds per unit.
+    Modeled(f64),
+}
+
+/// Settings of one rollout.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RolloutConfig {
+    /// Vehicle model. Default u_max 1, Δt 0.1.
+    pub dynamics: BoxDynamics,
+    /// Sensor range ρ, metres. Default 5.
+    pub sensor_range: f64,
+    /// Time limit, s. Default 300.
+    pub max_time: f64,
+    /// Compute-latency model. Default none.
+    pub latency: Latency,
+}
+
+impl Default for RolloutConfig {
+    fn default() -> Self {
+        Self {
+            dynamics: BoxDynamics::default(),
+            sensor_range: 5.0,
+            max_time: 300.0,
+            latency: Latency::None,
+        }
+    }
+}
+
+/// Why a run ended without reaching the goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Reason {
+    /// The time limit passed.
+    Timeout,
+    /// The controller found the goal unreachable.
+    Unreachable,
+    /// The vehicle entered a physical obstacle.
+    Collided,
+}
+
+/// The metrics of one run (the CLI's `simulate --json` fields).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Ended inside the goal disc.
+    pub reached: bool,
+    /// Entered a physical obstacle (d < R).
+    pub collided: bool,
+    /// Entered an unsafe disc (d < R_d).
+    pub violated: bool,
+    /// Travel time, s (motion plus any modelled hold time).
+    pub time_s: f64,
+    /// Path length, m.
+    pub path_length_m: f64,
+    /// Smallest distance to any unsafe-disc edge along the path, m (negative: violation).
+    pub min_clearance_m: f64,
+    /// Control steps taken.
+    pub steps: usize,
+    /// Wall time spent in the controller, s.
+    pub compute_s: f64,
+    /// Time spent holding still for computation (latency model), s.
+    pub hold_s: f64,
+    /// Number of replans.
+    pub replans: usize,
+    /// Why the run ended, when the goal was not reached.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<Reason>,
+}
+
+/// One step of the trace.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TraceStep {
+    /// Time at the end of the step, s.
+    pub t: f64,
+    /// Position at the end of the step.
+    pub p: Point,
+    /// The law that produced the step.
+    pub mode: Mode,
+}
+
+/// A run's metrics and trace.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Metrics.
+    pub metrics: Metrics,
+    /// Positions from the start on.
+    pub trace: Vec<TraceStep>,
+}
+
+/// Runs `controller` in `world` (the truth) from `start`. The sensor reports the obstacles at
+/// `sensed` (same length as the world's obstacles; `None`: the true positions).
+pub fn rollout(
+    world: &Scenario,
+    start: Point,
+    sensed: Option<&[Point]>,
+    controller: &mut dyn Controller,
+    cfg: &RolloutConfig,
+) -> RunRecord {
+    controller.reset();
+    let sensed: Vec<Point> = sensed
+        .filter(|s| s.len() == world.obstacles.len())
+        .map_or_else(|| world.obstacles.clone(), <[Point]>::to_vec);
+    let r = world.obstacle_radius;
+    let rd = world.unsafe_radius();
+    let mut sensor = Sensor::new(cfg.sensor_range, sensed.len());
+    let mut map = Scenario {
+        obstacles: Vec::new(),
+        start,
+        ..world.clone()
+    };
+    let mut version = 0u64;
+    let mut p = start;
+    let mut t = 0.0;
+    let mut m = Metrics {
+        reached: false,
+        collided: false,
+        violated: false,
+        time_s: 0.0,
+        path_length_m: 0.0,
+        min_clearance_m: clearance(p, p, &world.obstacles, rd),
+        steps: 0,
+        compute_s: 0.0,
+        hold_s: 0.0,
+        replans: 0,
+        reason: None,
+    };
+    let mut trace = vec![TraceStep {
+        t: 0.0,
+        p,
+        mode: Mode::Straight,
+    }];
+    m.reached = goal_distance(p, world) <= 0.0;
+    while !m.reached {
+        if t >= cfg.max_time {
+            m.reason = Some(Reason::Timeout);
+            break;
+        }
+        if sensor.sense(p, &sensed, rd) {
+            map.obstacles = sensor.seen().map(|i| sensed[i]).collect();
+            version += 1;
+        }
+        let obs = Observation {
+            t,
+            position: p,
+            map: &map,
+            map_version: version,
+        };
+        let clock = Instant::now();
+        let out = controller.control(&obs);
+        let spent = clock.elapsed().as_secs_f64();
+        m.compute_s += spent;
+        if out.unreachable {
+            m.reason = Some(Reason::Unreachable);
+            break;
+        }
+        if out.replanned {
+            m.replans += 1;
+            let hold = match cfg.latency {
+                Latency::None => 0.0,
+                Latency::Measured => spent,
+                Latency::Modeled(c) => c * out.work as f64,
+            };
+            if hold > 0.0 {
+                t += hold;
+                m.hold_s += hold;
+                trace.push(TraceStep {
+                    t,
+                    p,
+                    mode: Mode::Hold,
+                });
+            }
+        }
+        let q = cfg.dynamics.step(p, out.u);
+        m.path_length_m += crate::scenario::dist(p, q);
+        let c = clearance(p, q, &world.obstacles, rd);
+        m.min_clearance_m = m.min_clearance_m.min(c);
+        if c < 0.0 {
+            m.violated = true;
+        }
+        p = q;
+        m.steps += 1;
+        // Counted, not summed, so that 436 steps are 43.6 s exactly.
+        t = m.steps as f64 * cfg.dynamics.dt + m.hold_s;
+        trace.push(TraceStep {
+            t,
+            p,
+            mode: out.mode,
+        });
+        if c + rd - r < 0.0 {
+            m.collided = true;
+            m.reason = Some(Reason::Collided);
+            break;
+        }
+        m.reached = goal_distance(p, world) <= 0.0;
+    }
+    m.time_s = t;
+    RunRecord { metrics: m, trace }
+}
+
+/// Smallest signed distance of the segment a→b to the unsafe-disc edges (+∞ without obstacles).
+fn clearance(a: Point, b: Point, obstacles: &[Point], rd: f64) -> f64 {
+    obstacles
+        .iter()
+        .map(|o| segment_point_distance(a, b, *o) - rd)
+        .fold(f64::INFINITY, f64::min)
+}

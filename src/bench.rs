@@ -71,7 +71,9 @@ pub struct UnknownBench(pub String);
 /// Runs all benchmarks (or only `only`), handing each JSON line to `emit`.
 pub fn run(only: Option<&str>, emit: &mut dyn FnMut(String)) -> Result<(), UnknownBench> {
     let mut all = grid_benches();
-    all.extend(extra_benches());
+    if only.is_none_or(|o| !o.starts_with("solve_")) {
+        all.extend(pinn_benches());
+    }
     let mut any = false;
     for b in all.iter_mut() {
         if only.is_some_and(|o| o != b.name) {
@@ -86,7 +88,56 @@ pub fn run(only: Option<&str>, emit: &mut dyn FnMut(String)) -> Result<(), Unkno
     }
 }
 
-/// Benchmarks of later layers (the PINN).
-fn extra_benches() -> Vec<Bench> {
-    Vec::new()
+/// The PINN benchmarks on scenario-1: one full-batch training step on the paper's 13 000 points
+/// (forward with tangents, backward, Adam), one control query, and V on a 128 × 128 grid.
+pub fn pinn_benches() -> Vec<Bench> {
+    use crate::pinn::{Preset, TrainConfig, Trainer};
+    use burn::tensor::{Device, Tensor, TensorData};
+    let s = Scenario::builtin("scenario-1").unwrap_or_default();
+    let mut cfg = TrainConfig::preset(Preset::Paper);
+    cfg.batch = None;
+    let Ok(mut trainer) = Trainer::new(&s, cfg, None) else {
+        return Vec::new();
+    };
+    let Ok(weights) = trainer.weights() else {
+        return Vec::new();
+    };
+    let w2 = weights.clone();
+    let device = Device::flex();
+    let model = weights.to_model(&device);
+    let n = 128;
+    let grid: Vec<f32> = (0..n * n)
+        .flat_map(|k| {
+            let (i, j) = (k % n, k / n);
+            [
+                (i as f64 * s.world[0] / (n - 1) as f64) as f32,
+                (j as f64 * s.world[1] / (n - 1) as f64) as f32,
+            ]
+        })
+        .collect();
+    vec![
+        Bench {
+            name: "pinn_epoch_13000".into(),
+            runs: 5,
+            work: Box::new(move || {
+                std::hint::black_box(trainer.step(1));
+            }),
+        },
+        Bench {
+            name: "policy_query".into(),
+            runs: 2001,
+            work: Box::new(move || {
+                std::hint::black_box(w2.eval([12.3, 17.8]));
+            }),
+        },
+        Bench {
+            name: "value_grid_128".into(),
+            runs: 9,
+            work: Box::new(move || {
+                let p = Tensor::<2>::from_data(TensorData::new(grid.clone(), [n * n, 2]), &device);
+                let f = model.forward(p, false);
+                std::hint::black_box(f.v.into_data());
+            }),
+        },
+    ]
 }

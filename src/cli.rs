@@ -12,7 +12,11 @@ use std::path::PathBuf;
 const EXIT_BAD_INPUT: i32 = 2;
 
 #[derive(Parser)]
-#[command(name = "neurohjr", version, about = "HJR obstacle avoidance: PINN and grid solvers")]
+#[command(
+    name = "neurohjr",
+    version,
+    about = "HJR obstacle avoidance: PINN and grid solvers"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -153,9 +157,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                     cfg.dynamics,
                 )),
                 other => {
-                    return Err(format!(
-                        "unknown controller `{other}` (straight|hjr)"
-                    ));
+                    return Err(format!("unknown controller `{other}` (straight|hjr)"));
                 }
             };
             let rec = rollout(&s, s.start, None, ctrl.as_mut(), &cfg);
@@ -201,9 +203,9 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Bench { only, json: _ } => neurohjr::bench::run(only.as_deref(), &mut |line| {
-            println!("{line}")
-        })
-        .map_err(|e| e.to_string()),
+        Command::Bench { only, json: _ } => {
+            neurohjr::bench::run(only.as_deref(), &mut |line| println!("{line}"))
+                .map_err(|e| e.to_string())
+        }
     }
 }

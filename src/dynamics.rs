@@ -13,7 +13,10 @@ pub struct BoxDynamics {
 
 impl Default for BoxDynamics {
     fn default() -> Self {
-        Self { u_max: 1.0, dt: 0.1 }
+        Self {
+            u_max: 1.0,
+            dt: 0.1,
+        }
     }
 }
 
@@ -55,7 +58,11 @@ pub fn unsafe_distance_grad(x: Point, obstacles: &[Point], unsafe_radius: f64) -
         let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
         let l = r - unsafe_radius;
         if l < best.0 {
-            let g = if r > 0.0 { [d[0] / r, d[1] / r] } else { [0.0, 0.0] };
+            let g = if r > 0.0 {
+                [d[0] / r, d[1] / r]
+            } else {
+                [0.0, 0.0]
+            };
             best = (l, g);
         }
     }

@@ -10,6 +10,9 @@ pub type Point = [f64; 2];
 /// Largest number of obstacles a scenario may hold.
 pub const MAX_OBSTACLES: usize = 500;
 
+/// Smallest gap between the unsafe discs of randomly placed obstacles, metres.
+pub const MIN_GAP: f64 = 1.5;
+
 /// Names of the built-in scenarios, standing for the paper's three scenarios.
 pub const BUILTIN_NAMES: [&str; 3] = ["scenario-1", "scenario-2", "scenario-3"];
 
@@ -287,7 +290,7 @@ impl Scenario {
 }
 
 /// Draws `n` obstacle centres for scenario `s` whose unsafe discs cover neither the start nor the
-/// goal disc.
+/// goal disc and keep [`MIN_GAP`] from one another.
 pub fn random_obstacles(
     s: &Scenario,
     seed: u64,
@@ -329,6 +332,11 @@ pub fn random_obstacles(
             continue;
         }
         if dist(p, s.start) < keep_clear || dist(p, s.goal) < keep_clear {
+            continue;
+        }
+        // Clear passages: unsafe discs leave at least MIN_GAP between one another, so that no
+        // passage is thinner than a coarse grid can resolve (thin features are tested apart).
+        if out.iter().any(|o| dist(*o, p) < 2.0 * rd + MIN_GAP) {
             continue;
         }
         out.push(p);

@@ -2,8 +2,9 @@
 //! Lax-Friedrichs Hamiltonian, ENO2/WENO5 upwind derivatives, TVD-RK2/3, CFL step. T(x) is the
 //! first time the zero level set reaches x.
 
-use super::{Setup, SolveSettings, Spatial, Temporal, ValueGrid};
-use crate::dynamics::{goal_distance, unsafe_distance};
+use super::sweep::DIRS;
+use super::{Flux, Setup, SolveSettings, Spatial, Temporal, ValueGrid};
+use crate::dynamics::{chebyshev_time_to_disc, goal_distance, unsafe_distance};
 use crate::scenario::Scenario;
 
 /// Ghost cells on each side (WENO5 needs three).
@@ -20,6 +21,7 @@ struct Field {
     hy: f64,
     u_max: f64,
     spatial: Spatial,
+    flux: Flux,
     /// Scratch: one-sided differences along x and y on the padded grid.
     dx: Vec<f64>,
     dy: Vec<f64>,
@@ -30,30 +32,32 @@ impl Field {
         (j + GHOST) * self.pw + i + GHOST
     }
 
-    /// Fills ghost cells by linear extrapolation from the two nearest interior nodes.
+    /// Fills ghost cells by linear extrapolation away from the boundary value, never below it: the
+    /// vehicle stays in the world, so nothing may flow in from outside (a plain linear
+    /// extrapolation lets the front leak around a disc that overhangs the world's edge).
     fn fill_ghosts(&self, p: &mut [f64]) {
         let (pw, ph) = (self.pw, self.ph);
         for j in GHOST..GHOST + self.ny {
             let row = j * pw;
             let (a, b) = (p[row + GHOST], p[row + GHOST + 1]);
             for g in 0..GHOST {
-                p[row + g] = a + (GHOST - g) as f64 * (a - b);
+                p[row + g] = a + (GHOST - g) as f64 * (a - b).abs();
             }
             let last = row + GHOST + self.nx - 1;
             let (a, b) = (p[last], p[last - 1]);
             for g in 1..=GHOST {
-                p[last + g] = a + g as f64 * (a - b);
+                p[last + g] = a + g as f64 * (a - b).abs();
             }
         }
         for i in 0..pw {
             let (a, b) = (p[GHOST * pw + i], p[(GHOST + 1) * pw + i]);
             for g in 0..GHOST {
-                p[g * pw + i] = a + (GHOST - g) as f64 * (a - b);
+                p[g * pw + i] = a + (GHOST - g) as f64 * (a - b).abs();
             }
             let last = (GHOST + self.ny - 1) * pw + i;
             let (a, b) = (p[last], p[last - pw]);
             for g in 1..=GHOST {
-                p[last + g * pw] = a + g as f64 * (a - b);
+                p[last + g * pw] = a + g as f64 * (a - b).abs();
             }
         }
         debug_assert_eq!(p.len(), pw * ph);
@@ -84,13 +88,34 @@ impl Field {
                 let k = self.pidx(i, j);
                 let (xm, xp) = one_sided(self.spatial, &self.dx, k, 1);
                 let (ym, yp) = one_sided(self.spatial, &self.dy, k, pw);
-                // Lax-Friedrichs: H(p̄) − α(p⁺ − p⁻)/2 with α = u_max on each axis.
-                let h = u * (0.5 * (xm + xp)).abs() + u * (0.5 * (ym + yp)).abs()
-                    - 0.5 * u * (xp - xm)
-                    - 0.5 * u * (yp - ym);
+                let h = match self.flux {
+                    // Lax-Friedrichs: H(p̄) − α(p⁺ − p⁻)/2 with α = u_max on each axis.
+                    Flux::LaxFriedrichs => {
+                        u * (0.5 * (xm + xp)).abs() + u * (0.5 * (ym + yp)).abs()
+                            - 0.5 * u * (xp - xm)
+                            - 0.5 * u * (yp - ym)
+                    }
+                    // Godunov, exact per axis for the separable H = u(|p_x| + |p_y|).
+                    Flux::Godunov => u * godunov_abs(xm, xp) + u * godunov_abs(ym, yp),
+                };
                 out[k] = -h;
             }
         }
+    }
+}
+
+/// Godunov flux of |p| from the left and right derivatives: min over [p⁻, p⁺] when p⁻ ≤ p⁺,
+/// max over [p⁺, p⁻] otherwise.
+#[inline]
+fn godunov_abs(pm: f64, pp: f64) -> f64 {
+    if pm <= pp {
+        if pm <= 0.0 && pp >= 0.0 {
+            0.0
+        } else {
+            pm.abs().min(pp.abs())
+        }
+    } else {
+        pm.abs().max(pp.abs())
     }
 }
 
@@ -158,10 +183,12 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         hy: g.hy,
         u_max: settings.u_max,
         spatial: settings.spatial,
+        flux: settings.flux,
         dx: vec![0.0; pw * ph],
         dy: vec![0.0; pw * ph],
     };
     let rd = s.unsafe_radius();
+    let barrier = 2.0 * g.hx.max(g.hy);
     // Obstacle term −l (positive inside the unsafe discs), at the padded interior.
     let mut obst = vec![f64::NEG_INFINITY; pw * ph];
     let mut phi = vec![0.0; pw * ph];
@@ -170,14 +197,55 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             let p = g.node(i, j);
             let k = f.pidx(i, j);
             let l = unsafe_distance(p, &s.obstacles, rd);
-            obst[k] = -l;
-            phi[k] = goal_distance(p, s).max(-l);
+            // Inside an unsafe disc the clamp is at least a barrier of two cells: a node just
+            // inside the edge has −l ≈ 0, and a barrier that low lets the non-monotone WENO/RK
+            // update carry the front across thin walls (touching or overlapping discs). Which
+            // nodes are unsafe is unchanged, and upwinding never reads the higher side.
+            obst[k] = if l < 0.0 { (-l).max(barrier) } else { -l };
+            // The implicit target function: the Chebyshev distance to the goal disc outside it
+            // (the natural one for box control, |∇φ₀|₁ = 1), the Euclidean depth inside.
+            let g = goal_distance(p, s);
+            let phi0 = if g > 0.0 {
+                chebyshev_time_to_disc(p, s.goal, s.goal_radius, 1.0)
+            } else {
+                g
+            };
+            phi[k] = phi0.max(-l);
+        }
+    }
+    // Thin features: where the move between two safe nodes crosses an unsafe disc (touching
+    // discs, a lens between overlapping discs), the grid has no node inside the obstacle and the
+    // front would leak through. Such nodes become a barrier one cell high.
+    let mask = super::sweep::blocked_moves(s, &setup);
+    for j in 0..ny {
+        for i in 0..nx {
+            let n = j * nx + i;
+            if setup.unsafe_node[n] {
+                continue;
+            }
+            let thin = DIRS.iter().enumerate().any(|(bit, &(di, dj))| {
+                // Axis moves only: a diagonal between two safe nodes clips a disc rim often, and
+                // marking those would inflate every obstacle by a cell.
+                let (ni, nj) = (i as i64 + di, j as i64 + dj);
+                (di == 0 || dj == 0)
+                    && mask[n] & (1 << bit) != 0
+                    && ni >= 0
+                    && nj >= 0
+                    && (ni as usize) < nx
+                    && (nj as usize) < ny
+                    && !setup.unsafe_node[nj as usize * nx + ni as usize]
+            });
+            if thin {
+                let k = f.pidx(i, j);
+                obst[k] = obst[k].max(barrier);
+                phi[k] = phi[k].max(barrier);
+            }
         }
     }
     let mut t = setup.init.clone();
     for (k, v) in t.iter_mut().enumerate() {
         let (i, j) = (k % nx, k / nx);
-        if v.is_infinite() && phi[f.pidx(i, j)] <= 0.0 && !setup.unsafe_node[k] {
+        if v.is_infinite() && phi[f.pidx(i, j)] <= 0.0 && obst[f.pidx(i, j)] <= 0.0 {
             *v = 0.0;
         }
     }
@@ -234,7 +302,7 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
                 let k = f.pidx(i, j);
                 let new = s2[k].min(phi[k]);
                 let n = j * nx + i;
-                if t[n].is_infinite() && new <= 0.0 && !setup.unsafe_node[n] {
+                if t[n].is_infinite() && new <= 0.0 && obst[k] <= 0.0 {
                     let old = phi[k];
                     let frac = if old > 0.0 { old / (old - new) } else { 0.0 };
                     t[n] = tau + dt * frac;

@@ -5,7 +5,7 @@ mod levelset;
 mod policy;
 mod sweep;
 
-pub use policy::{HjrPolicy, PolicySettings};
+pub use policy::{BOX_CANDIDATES, HjrPolicy, PolicySettings};
 
 use crate::dynamics::{chebyshev_time_to_disc, segment_unsafe_distance, unsafe_distance};
 use crate::scenario::{Point, Scenario};
@@ -63,6 +63,18 @@ pub enum Temporal {
     Rk3,
 }
 
+/// Numerical Hamiltonian of the level-set method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Flux {
+    /// Lax-Friedrichs with α = u_max per axis (ToolboxLS / hj_reachability). For this
+    /// Hamiltonian it equals Godunov except at local minima along an axis, where its dissipation
+    /// pushes the value up: fronts crawl along channels one or two cells wide.
+    LaxFriedrichs,
+    /// Godunov: the exact upwind flux of the separable H = u_max(|p_x| + |p_y|).
+    Godunov,
+}
+
 /// Why solver settings were refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
@@ -88,6 +100,8 @@ pub struct SolveSettings {
     pub spatial: Spatial,
     /// Level set: time integrator. Default RK3.
     pub temporal: Temporal,
+    /// Level set: numerical Hamiltonian. Default Lax-Friedrichs.
+    pub flux: Flux,
     /// Level set: CFL number. Default 0.5.
     pub cfl: f64,
     /// Level set: largest time horizon, s; the solve also stops once the zero level set stops
@@ -104,6 +118,7 @@ impl Default for SolveSettings {
             nodes: 181,
             spatial: Spatial::Weno5,
             temporal: Temporal::Rk3,
+            flux: Flux::LaxFriedrichs,
             cfl: 0.5,
             max_time: 1000.0,
             u_max: 1.0,
@@ -243,6 +258,35 @@ impl ValueGrid {
         } else {
             f64::INFINITY
         }
+    }
+
+    /// An upper bound of T at `p` that is never flat: the least, over the finite corners c of
+    /// p's cell, of T(c) + |p − c|∞ / u_max (go straight to the corner, then follow the plan).
+    /// The policy's fallback ranks candidate steps by it where the bilinear interpolant is flat
+    /// (a cell with a single finite corner).
+    pub fn corner_bound(&self, p: Point, u_max: f64) -> f64 {
+        let g = &self.grid;
+        let fx = p[0] / g.hx;
+        let fy = p[1] / g.hy;
+        if !(fx > -1e-9
+            && fy > -1e-9
+            && fx < (g.nx - 1) as f64 + 1e-9
+            && fy < (g.ny - 1) as f64 + 1e-9)
+        {
+            return f64::INFINITY;
+        }
+        let i = (fx.floor().max(0.0) as usize).min(g.nx - 2);
+        let j = (fy.floor().max(0.0) as usize).min(g.ny - 2);
+        let mut best = f64::INFINITY;
+        for (ci, cj) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
+            let v = self.at(ci, cj);
+            if v.is_finite() {
+                let c = g.node(ci, cj);
+                let d = (p[0] - c[0]).abs().max((p[1] - c[1]).abs());
+                best = best.min(v + d / u_max);
+            }
+        }
+        best
     }
 
     /// ∇T at `p` by central differences of the interpolant with step one grid spacing (one-sided

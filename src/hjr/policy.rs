@@ -77,15 +77,23 @@ impl HjrPolicy {
                 }
             }
         }
-        // Fallback: the safe candidate with the lowest value after one step.
-        let mut best: Option<(f64, Point)> = None;
+        // Fallback: the safe candidate with the lowest value after one step, ranked by the
+        // interpolant and, among equals, by the corner bound (never flat).
+        let mut best: Option<((f64, f64), Point)> = None;
         for c in BOX_CANDIDATES {
             let u = [c[0] * dynamics.u_max, c[1] * dynamics.u_max];
             if !safe(u) {
                 continue;
             }
-            let v = self.value.interpolate(dynamics.step(p, u));
-            if v.is_finite() && best.is_none_or(|(bv, _)| v < bv) {
+            let q = dynamics.step(p, u);
+            let v = (
+                self.value.interpolate(q),
+                self.value.corner_bound(q, dynamics.u_max),
+            );
+            if v.0.is_finite()
+                && best
+                    .is_none_or(|(bv, _)| v.0 < bv.0 - 1e-9 || (v.0 <= bv.0 + 1e-9 && v.1 < bv.1))
+            {
                 best = Some((v, u));
             }
         }

@@ -124,9 +124,10 @@ impl Controller for HjrController {
             replanned = true;
         }
         let rd = obs.map.unsafe_radius();
-        let u = self.policy.as_ref().and_then(|p| {
-            p.control(obs.position, &obs.map.obstacles, rd, &self.dynamics)
-        });
+        let u = self
+            .policy
+            .as_ref()
+            .and_then(|p| p.control(obs.position, &obs.map.obstacles, rd, &self.dynamics));
         ControlOutput {
             u: u.unwrap_or([0.0, 0.0]),
             mode: Mode::Hjr,

@@ -1,7 +1,7 @@
 //! Simulation: the sensor, the `Controller` trait and its grid-based controllers, the rollout loop
 //! and its metrics.
 
-mod controllers;
+pub(crate) mod controllers;
 mod rollout;
 mod sensor;
 

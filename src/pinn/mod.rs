@@ -1,0 +1,101 @@
+//! NeuroHJR: the physics-informed network (P_x, P_y) → (u_x, u_y, V), its input gradient by
+//! forward-mode tangents, the four losses, sampling, training and the switching controller.
+
+mod controller;
+mod loss;
+mod model;
+mod sampling;
+mod train;
+mod weights;
+
+pub use controller::{NeuroHjrController, NeuroHjrSettings};
+pub use loss::{LossComponents, LossWeights, losses, v_true};
+pub use model::{Forward, PinnModel};
+pub use sampling::{Samples, SamplingConfig, sample};
+pub use train::{Preset, StepReport, TrainConfig, Trainer};
+pub use weights::{Layer, PinnWeights};
+
+use serde::{Deserialize, Serialize};
+
+/// Hidden-layer activation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Activation {
+    /// tanh (the paper's).
+    Tanh,
+}
+
+/// Network shape. Defaults: the paper's 3 hidden layers × 128, tanh, u_max 1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModelConfig {
+    /// Hidden width. Default 128.
+    pub hidden: usize,
+    /// Hidden layers. Default 3.
+    pub depth: usize,
+    /// Activation. Default tanh.
+    pub activation: Activation,
+    /// Control bound per axis (the control head's tanh is scaled by it). Default 1.
+    pub u_max: f64,
+    /// World size for the input normalisation x̂ = 2x/W − 1. Default 45 × 45.
+    pub world: [f64; 2],
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        Self {
+            hidden: 128,
+            depth: 3,
+            activation: Activation::Tanh,
+            u_max: 1.0,
+            world: [45.0, 45.0],
+        }
+    }
+}
+
+/// Why a PINN setting, model file or training run was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PinnError {
+    /// A configuration value is out of range.
+    #[error("invalid setting `{field}`: {why}")]
+    Setting {
+        /// The field.
+        field: &'static str,
+        /// What is wrong.
+        why: String,
+    },
+    /// A model file could not be read.
+    #[error("invalid model file: {0}")]
+    Model(String),
+}
+
+impl ModelConfig {
+    /// Checks the configuration.
+    pub fn validate(&self) -> Result<(), PinnError> {
+        if !(1..=1024).contains(&self.hidden) {
+            return Err(PinnError::Setting {
+                field: "hidden",
+                why: format!("must be in 1..=1024, got {}", self.hidden),
+            });
+        }
+        if !(1..=8).contains(&self.depth) {
+            return Err(PinnError::Setting {
+                field: "depth",
+                why: format!("must be in 1..=8, got {}", self.depth),
+            });
+        }
+        if !(self.u_max > 0.0 && self.u_max.is_finite()) {
+            return Err(PinnError::Setting {
+                field: "u_max",
+                why: "must be positive".into(),
+            });
+        }
+        if !(self.world[0] > 0.0 && self.world[1] > 0.0 && self.world.iter().all(|w| w.is_finite()))
+        {
+            return Err(PinnError::Setting {
+                field: "world",
+                why: "must be positive".into(),
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,122 @@
+//! Collocation points: N_c uniform in the safe region, N_b near the unsafe-disc boundaries, and
+//! their per-point targets.
+
+use super::loss::v_true;
+use crate::dynamics::unsafe_distance;
+use crate::scenario::{Point, Scenario};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Where and how many points. Defaults: the paper's N_c = 8000, N_b = 5000; boundary points at
+/// radius R_d + N(0, 0.5 m) around a uniformly chosen obstacle; V_true clipped at 10 m.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SamplingConfig {
+    /// Uniform points in the safe region (l ≥ 0). Default 8000.
+    pub n_collocation: usize,
+    /// Points near the unsafe-disc boundaries. Default 5000.
+    pub n_boundary: usize,
+    /// Standard deviation of the boundary points' radial offset from R_d, metres. Default 0.5.
+    pub boundary_sigma: f64,
+    /// V_true = max{min(l, clip), −g}: the clip keeps the target bounded far from obstacles
+    /// (and finite without any). Default 10 m.
+    pub value_clip: f64,
+}
+
+impl Default for SamplingConfig {
+    fn default() -> Self {
+        Self {
+            n_collocation: 8000,
+            n_boundary: 5000,
+            boundary_sigma: 0.5,
+            value_clip: 10.0,
+        }
+    }
+}
+
+/// The sampled points and their targets, f32 like the network.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Samples {
+    /// Points [N][2], metres.
+    pub points: Vec<[f32; 2]>,
+    /// V_true at each point.
+    pub v_true: Vec<f32>,
+    /// Unit vector to the goal at each point.
+    pub r_goal: Vec<[f32; 2]>,
+    /// Centre of the nearest obstacle (far away when there is none).
+    pub nearest: Vec<[f32; 2]>,
+}
+
+impl Samples {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+}
+
+/// A standard normal draw (Box–Muller; platform independent).
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// Samples the collocation and boundary points of `s` with `seed`.
+pub fn sample(s: &Scenario, cfg: &SamplingConfig, seed: u64) -> Samples {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let rd = s.unsafe_radius();
+    let [w, h] = s.world;
+    let mut pts: Vec<Point> = Vec::with_capacity(cfg.n_collocation + cfg.n_boundary);
+    let mut tries = 0usize;
+    while pts.len() < cfg.n_collocation && tries < 1000 * (cfg.n_collocation + 1) {
+        tries += 1;
+        let p = [rng.random::<f64>() * w, rng.random::<f64>() * h];
+        if unsafe_distance(p, &s.obstacles, rd) >= 0.0 {
+            pts.push(p);
+        }
+    }
+    let mut made = 0;
+    tries = 0;
+    while made < cfg.n_boundary && tries < 1000 * (cfg.n_boundary + 1) {
+        tries += 1;
+        let p = if s.obstacles.is_empty() {
+            [rng.random::<f64>() * w, rng.random::<f64>() * h]
+        } else {
+            let k = ((rng.random::<f64>() * s.obstacles.len() as f64) as usize)
+                .min(s.obstacles.len() - 1);
+            let a = rng.random::<f64>() * std::f64::consts::TAU;
+            let r = rd + cfg.boundary_sigma * normal(&mut rng);
+            let o = s.obstacles[k];
+            [o[0] + r * a.cos(), o[1] + r * a.sin()]
+        };
+        if !(0.0..=w).contains(&p[0]) || !(0.0..=h).contains(&p[1]) {
+            continue;
+        }
+        pts.push(p);
+        made += 1;
+    }
+    let mut out = Samples::default();
+    for p in pts {
+        out.points.push([p[0] as f32, p[1] as f32]);
+        out.v_true.push(v_true(p, s, cfg.value_clip) as f32);
+        let d = [s.goal[0] - p[0], s.goal[1] - p[1]];
+        let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        out.r_goal.push(if n > 1e-9 {
+            [(d[0] / n) as f32, (d[1] / n) as f32]
+        } else {
+            [0.0, 0.0]
+        });
+        let near = s
+            .obstacles
+            .iter()
+            .min_by(|a, b| crate::scenario::dist(**a, p).total_cmp(&crate::scenario::dist(**b, p)))
+            .copied()
+            .unwrap_or([1e4, 1e4]);
+        out.nearest.push([near[0] as f32, near[1] as f32]);
+    }
+    out
+}

@@ -1,0 +1,332 @@
+//! Training: our own loop (Adam, full batch or mini-batches), step-wise for a UI, with NaN
+//! recovery, warm starts and progress callbacks.
+
+use super::loss::{Batch, LossComponents, LossWeights, losses};
+use super::model::PinnModel;
+use super::sampling::{Samples, SamplingConfig, sample};
+use super::{ModelConfig, PinnError, PinnWeights};
+use crate::scenario::Scenario;
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Device, Int, Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// A named set of training settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The paper: 13 000 points, full batch, Adam 1e-3, 10 000 epochs.
+    Paper,
+    /// A usable policy quickly: the same points, mini-batches of 512, 1500 steps.
+    Interactive,
+}
+
+impl std::str::FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "paper" => Ok(Preset::Paper),
+            "interactive" => Ok(Preset::Interactive),
+            o => Err(format!("unknown preset `{o}` (paper|interactive)")),
+        }
+    }
+}
+
+/// Training settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    /// Network shape.
+    pub model: ModelConfig,
+    /// Points.
+    pub sampling: SamplingConfig,
+    /// Loss weights.
+    pub weights: LossWeights,
+    /// Adam learning rate. Default 1e-3.
+    pub lr: f64,
+    /// Optimiser steps ("epochs"; one step per epoch with the full batch).
+    pub epochs: usize,
+    /// Mini-batch size; `None`: full batch.
+    pub batch: Option<usize>,
+    /// Seed of the weights, the points and the batches.
+    pub seed: u64,
+    /// Δt of the one-step prediction in L_obstacle, s. Default 0.1.
+    pub dt: f64,
+}
+
+impl TrainConfig {
+    /// The settings of a preset.
+    pub fn preset(p: Preset) -> Self {
+        let base = Self {
+            model: ModelConfig::default(),
+            sampling: SamplingConfig::default(),
+            weights: LossWeights::default(),
+            lr: 1e-3,
+            epochs: 10_000,
+            batch: None,
+            seed: 0,
+            dt: 0.1,
+        };
+        match p {
+            Preset::Paper => base,
+            Preset::Interactive => Self {
+                epochs: 1500,
+                batch: Some(512),
+                ..base
+            },
+        }
+    }
+
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), PinnError> {
+        self.model.validate()?;
+        let bad = |field, why: &str| {
+            Err(PinnError::Setting {
+                field,
+                why: why.to_string(),
+            })
+        };
+        if !(self.lr > 0.0 && self.lr < 1.0) {
+            return bad("lr", "must be in (0, 1)");
+        }
+        if self.sampling.n_collocation + self.sampling.n_boundary == 0 {
+            return bad("sampling", "needs at least one point");
+        }
+        if self.sampling.n_collocation + self.sampling.n_boundary > 1_000_000 {
+            return bad("sampling", "at most 1 000 000 points");
+        }
+        if self.batch == Some(0) {
+            return bad("batch", "must be positive");
+        }
+        if !(self.dt > 0.0 && self.dt.is_finite()) {
+            return bad("dt", "must be positive");
+        }
+        let w = self.weights;
+        if ![w.pde, w.value, w.obstacle, w.goal]
+            .iter()
+            .all(|v| v.is_finite() && *v >= 0.0)
+        {
+            return bad("weights", "must be finite and non-negative");
+        }
+        Ok(())
+    }
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self::preset(Preset::Interactive)
+    }
+}
+
+/// What one call of [`Trainer::step`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepReport {
+    /// Steps taken so far.
+    pub epoch: usize,
+    /// Losses at the last step (before its update).
+    pub loss: LossComponents,
+    /// A non-finite loss was met: the last good weights were restored and Adam restarted.
+    pub nan_restored: bool,
+}
+
+/// The training loop over one scenario.
+pub struct Trainer {
+    cfg: TrainConfig,
+    device: Device,
+    model: Option<PinnModel>,
+    last_good: Option<PinnModel>,
+    optim: ModuleOptimizer,
+    data: Batch,
+    n: usize,
+    rng: ChaCha8Rng,
+    unsafe_radius: f64,
+    scenario_hash: String,
+    /// Steps taken.
+    pub epoch: usize,
+    /// Times a non-finite loss forced a restore.
+    pub nan_events: usize,
+    /// Loss after every step.
+    pub history: Vec<LossComponents>,
+}
+
+fn to_tensor(rows: &[[f32; 2]], device: &Device) -> Tensor<2> {
+    let flat: Vec<f32> = rows.iter().flatten().copied().collect();
+    Tensor::<2>::from_data(TensorData::new(flat, [rows.len(), 2]), device)
+}
+
+fn upload(s: &Samples, device: &Device) -> Batch {
+    Batch {
+        p: to_tensor(&s.points, device),
+        v_true: Tensor::<2>::from_data(TensorData::new(s.v_true.clone(), [s.len(), 1]), device),
+        r_goal: to_tensor(&s.r_goal, device),
+        nearest: to_tensor(&s.nearest, device),
+    }
+}
+
+impl Trainer {
+    /// A trainer on the CPU (`flex` with autodiff) for scenario `s`, from `warm` weights when
+    /// given (their shape must match `cfg.model`), else from seeded initial weights.
+    pub fn new(
+        s: &Scenario,
+        cfg: TrainConfig,
+        warm: Option<&PinnWeights>,
+    ) -> Result<Self, PinnError> {
+        cfg.validate()?;
+        let mut cfg = cfg;
+        cfg.model.world = s.world;
+        let device = Device::flex().autodiff();
+        let model = match warm {
+            Some(w) => {
+                w.validate()?;
+                if w.config.hidden != cfg.model.hidden || w.config.depth != cfg.model.depth {
+                    return Err(PinnError::Model(
+                        "warm-start weights have another shape".into(),
+                    ));
+                }
+                w.to_model(&device)
+            }
+            None => PinnModel::init(&cfg.model, cfg.seed, &device),
+        };
+        let samples = sample(s, &cfg.sampling, cfg.seed.wrapping_add(1));
+        let data = upload(&samples, &device);
+        Ok(Self {
+            n: samples.len(),
+            cfg,
+            optim: AdamConfig::new().init(),
+            model: Some(model),
+            last_good: None,
+            data,
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_add(2)),
+            unsafe_radius: s.unsafe_radius(),
+            scenario_hash: s.content_hash(),
+            device,
+            epoch: warm.map_or(0, |w| w.epochs),
+            nan_events: 0,
+            history: Vec::new(),
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+
+    /// Number of training points.
+    pub fn points(&self) -> usize {
+        self.n
+    }
+
+    /// Moves to a new scenario, keeping the weights (warm start) and Adam's state: points and
+    /// targets are sampled anew.
+    pub fn set_scenario(&mut self, s: &Scenario) {
+        let samples = sample(s, &self.cfg.sampling, self.cfg.seed.wrapping_add(1));
+        self.data = upload(&samples, &self.device);
+        self.n = samples.len();
+        self.unsafe_radius = s.unsafe_radius();
+        self.scenario_hash = s.content_hash();
+    }
+
+    /// Changes the learning rate from the next step on.
+    pub fn set_lr(&mut self, lr: f64) {
+        if lr > 0.0 && lr < 1.0 {
+            self.cfg.lr = lr;
+        }
+    }
+
+    /// Takes `n` optimiser steps and reports the last.
+    pub fn step(&mut self, n: usize) -> StepReport {
+        let mut report = StepReport {
+            epoch: self.epoch,
+            loss: self.history.last().copied().unwrap_or_default(),
+            nan_restored: false,
+        };
+        for _ in 0..n {
+            let Some(model) = self.model.take() else {
+                break;
+            };
+            let batch = match self.cfg.batch {
+                Some(b) if b < self.n => {
+                    let idx: Vec<i64> = (0..b)
+                        .map(|_| {
+                            ((self.rng.random::<f64>() * self.n as f64) as i64)
+                                .min(self.n as i64 - 1)
+                        })
+                        .collect();
+                    let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [b]), &self.device);
+                    self.data.select(idx)
+                }
+                _ => self.data.clone(),
+            };
+            let (total, parts) = losses(
+                &model,
+                &batch,
+                &self.cfg.weights,
+                self.unsafe_radius,
+                self.cfg.dt,
+            );
+            let read = |t: Tensor<1>| f64::from(t.into_scalar::<f32>());
+            let loss = LossComponents {
+                total: read(total.clone()),
+                pde: read(parts[0].clone()),
+                value: read(parts[1].clone()),
+                obstacle: read(parts[2].clone()),
+                goal: read(parts[3].clone()),
+            };
+            if !loss.total.is_finite() {
+                // Restore the last good weights and restart Adam, whose moments saw the blow-up.
+                self.model = Some(self.last_good.clone().unwrap_or(model));
+                self.optim = AdamConfig::new().init();
+                self.nan_events += 1;
+                report.nan_restored = true;
+                continue;
+            }
+            self.last_good = Some(model.clone());
+            let grads = GradientsParams::from_grads(total.backward(), &model);
+            self.model = Some(self.optim.step(self.cfg.lr, model, grads));
+            self.epoch += 1;
+            self.history.push(loss);
+            report.epoch = self.epoch;
+            report.loss = loss;
+        }
+        report
+    }
+
+    /// Trains up to the configured epochs; `progress` sees each report and returns false to
+    /// cancel. Steps are taken `chunk` at a time between callbacks.
+    pub fn train(
+        &mut self,
+        chunk: usize,
+        progress: &mut dyn FnMut(&StepReport) -> bool,
+    ) -> StepReport {
+        let mut last = self.step(0);
+        while self.epoch < self.cfg.epochs {
+            let n = chunk.max(1).min(self.cfg.epochs - self.epoch);
+            last = self.step(n);
+            if !progress(&last) {
+                break;
+            }
+        }
+        last
+    }
+
+    /// The current weights, portable.
+    pub fn weights(&self) -> Result<PinnWeights, PinnError> {
+        let m = self
+            .model
+            .as_ref()
+            .or(self.last_good.as_ref())
+            .ok_or_else(|| PinnError::Model("no model".into()))?;
+        PinnWeights::from_model(
+            &m.clone().valid(),
+            self.cfg.model,
+            self.scenario_hash.clone(),
+            self.epoch,
+        )
+    }
+
+    /// The burn model being trained (for tests and batch evaluation).
+    pub fn model(&self) -> Option<&PinnModel> {
+        self.model.as_ref()
+    }
+}

@@ -1,0 +1,224 @@
+//! Grid solvers against exact values and against each other.
+
+use neurohjr::dynamics::chebyshev_time_to_disc;
+use neurohjr::hjr::{self, Grid, Method, SolveSettings, Spatial, Temporal, ValueGrid};
+use neurohjr::scenario::Scenario;
+
+fn errors(s: &Scenario, v: &ValueGrid) -> (f64, f64) {
+    let g = v.grid;
+    let (mut max, mut sum, mut n) = (0.0f64, 0.0, 0usize);
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let exact = chebyshev_time_to_disc(g.node(i, j), s.goal, s.goal_radius, 1.0);
+            let e = (v.at(i, j) - exact).abs();
+            max = max.max(e);
+            sum += e;
+            n += 1;
+        }
+    }
+    (max, sum / n as f64)
+}
+
+fn solve(s: &Scenario, method: Method, nodes: usize) -> ValueGrid {
+    hjr::solve(s, &SolveSettings::new(method, nodes)).unwrap()
+}
+
+#[test]
+fn sweep_is_exact_without_obstacles() {
+    let s = Scenario::default();
+    for nodes in [46, 91, 181] {
+        let v = solve(&s, Method::Sweep, nodes);
+        let (max, _) = errors(&s, &v);
+        println!("sweep {nodes}: max error {max:.2e} s");
+        assert!(max < 1e-9, "sweep {nodes}: max error {max}");
+    }
+}
+
+#[test]
+fn levelset_converges_to_the_chebyshev_distance() {
+    // Measured (WENO5 + RK3 + Lax-Friedrichs, CFL 0.5): max error 0.66 s at 91 nodes (0.5 m),
+    // 0.19 s at 181 (0.25 m); mean errors 0.21 / 0.046 s. The error sits on the diagonals, where
+    // the exact value has a kink that numerical dissipation rounds. The tolerances hold those with
+    // a margin and demand convergence.
+    let s = Scenario::default();
+    let v91 = solve(&s, Method::Levelset, 91);
+    let v181 = solve(&s, Method::Levelset, 181);
+    let (m91, a91) = errors(&s, &v91);
+    let (m181, a181) = errors(&s, &v181);
+    println!("levelset 91: max {m91:.3} mean {a91:.3}; 181: max {m181:.3} mean {a181:.3}");
+    assert!(m91 < 0.75 && a91 < 0.25, "91: {m91} {a91}");
+    assert!(m181 < 0.22 && a181 < 0.055, "181: {m181} {a181}");
+    assert!(m181 < 0.7 * m91, "no convergence: {m91} -> {m181}");
+    // ENO2 + RK2 is the cheaper option and clearly more dissipative on the diagonal kinks:
+    // measured max 1.92 / 0.89 s and mean 0.80 / 0.30 s at 91 / 181 nodes. Hold that and its
+    // convergence.
+    let eno = |n| {
+        let mut st = SolveSettings::new(Method::Levelset, n);
+        st.spatial = Spatial::Eno2;
+        st.temporal = Temporal::Rk2;
+        errors(&s, &hjr::solve(&s, &st).unwrap())
+    };
+    let ((m1, a1), (m2, a2)) = (eno(91), eno(181));
+    println!("levelset eno2/rk2 91: max {m1:.3} mean {a1:.3}; 181: max {m2:.3} mean {a2:.3}");
+    assert!(m1 < 2.1 && a1 < 0.9, "eno2 91: {m1} {a1}");
+    assert!(m2 < 1.0 && a2 < 0.35, "eno2 181: {m2} {a2}");
+    assert!(a2 < 0.5 * a1, "eno2 does not converge: {a1} -> {a2}");
+    // Godunov flux: the same accuracy in free space.
+    let mut st = SolveSettings::new(Method::Levelset, 181);
+    st.flux = hjr::Flux::Godunov;
+    let (m, a) = errors(&s, &hjr::solve(&s, &st).unwrap());
+    assert!(m < 0.22 && a < 0.055, "godunov: {m} {a}");
+}
+
+fn compare(s: &Scenario, nodes: usize, flux: hjr::Flux) -> (f64, f64, usize, f64) {
+    let a = solve(s, Method::Sweep, nodes);
+    let mut st = SolveSettings::new(Method::Levelset, nodes);
+    st.flux = flux;
+    let b = hjr::solve(s, &st).unwrap();
+    let (mut max, mut sum, mut n, mut mismatch) = (0.0f64, 0.0, 0, 0);
+    for (x, y) in a.values.iter().zip(&b.values) {
+        match (x.is_finite(), y.is_finite()) {
+            (true, true) => {
+                max = max.max((x - y).abs());
+                sum += (x - y).abs();
+                n += 1;
+            }
+            (false, false) => {}
+            _ => mismatch += 1,
+        }
+    }
+    let start = (a.interpolate(s.start) - b.interpolate(s.start)).abs();
+    (max, sum / n.max(1) as f64, mismatch, start)
+}
+
+#[test]
+fn methods_agree_with_obstacles() {
+    // Measured at 181 nodes on the built-ins (Lax-Friedrichs): mean |ΔT| 0.08–0.14 s, max 0.7–1.6 s
+    // (at nodes beside 1 m gaps, which the level set resolves with a few cells), start 0.3–1.3 s,
+    // at most 10 nodes finite in one and infinite in the other (rims of obstacles at the edge).
+    for name in neurohjr::scenario::BUILTIN_NAMES {
+        let s = Scenario::builtin(name).unwrap();
+        for flux in [hjr::Flux::LaxFriedrichs, hjr::Flux::Godunov] {
+            let (max, mean, mismatch, start) = compare(&s, 181, flux);
+            println!(
+                "{name} 181 {flux:?}: |sweep − levelset| max {max:.3} s, mean {mean:.3} s, start {start:.3} s, {mismatch} finite/inf mismatches"
+            );
+            assert!(mean < 0.2, "{name}: mean {mean}");
+            assert!(max < 2.0, "{name}: max {max}");
+            assert!(start < 1.5, "{name}: start {start}");
+            assert!(mismatch <= 15, "{name}: {mismatch}");
+        }
+        let (max, mean, _, start) = compare(&s, 91, hjr::Flux::LaxFriedrichs);
+        assert!(
+            mean < 0.45 && max < 3.5 && start < 2.5,
+            "{name} 91: {max} {mean} {start}"
+        );
+    }
+}
+
+#[test]
+fn obstacles_only_increase_the_value() {
+    let s = Scenario::builtin("scenario-2").unwrap();
+    let free = Scenario {
+        obstacles: vec![],
+        ..s.clone()
+    };
+    for m in [Method::Sweep, Method::Levelset] {
+        let a = solve(&free, m, 91);
+        let b = solve(&s, m, 91);
+        // The sweep is monotone exactly; the level set up to its discretisation error.
+        let tol = if m == Method::Sweep { 1e-9 } else { 0.3 };
+        for (x, y) in a.values.iter().zip(&b.values) {
+            assert!(*y >= *x - tol, "{m:?}: {y} < {x}");
+        }
+    }
+}
+
+#[test]
+fn value_decreases_along_the_optimal_path() {
+    use neurohjr::dynamics::BoxDynamics;
+    use neurohjr::hjr::{HjrPolicy, PolicySettings};
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let v = solve(&s, Method::Sweep, 181);
+    let pol = HjrPolicy {
+        value: v.clone(),
+        settings: PolicySettings::default(),
+    };
+    let d = BoxDynamics::default();
+    let mut p = s.start;
+    let mut last = v.interpolate(p);
+    let t0 = last;
+    let mut steps = 0;
+    while neurohjr::dynamics::goal_distance(p, &s) > 0.0 && steps < 2000 {
+        let u = pol.control(p, &s.obstacles, s.unsafe_radius(), &d).unwrap();
+        p = d.step(p, u);
+        let now = v.interpolate(p);
+        // Each step of 0.1 s lowers T by about 0.1 s; never increases it beyond interpolation noise.
+        assert!(now <= last + 0.02, "step {steps}: T rose {last} -> {now}");
+        last = now;
+        steps += 1;
+    }
+    assert!(neurohjr::dynamics::goal_distance(p, &s) <= 0.0);
+    let time = steps as f64 * d.dt;
+    println!("T(start) {t0:.2} s, followed in {time:.1} s");
+    assert!((time - t0).abs() < 1.0, "{time} vs {t0}");
+}
+
+#[test]
+fn ringed_goal_is_unreachable() {
+    // Twelve discs of radius 3 on a circle of radius 6 around the goal touch one another.
+    let goal = [25.0, 25.0];
+    let obstacles: Vec<[f64; 2]> = (0..12)
+        .map(|k| {
+            let a = k as f64 / 12.0 * std::f64::consts::TAU;
+            [goal[0] + 6.0 * a.cos(), goal[1] + 6.0 * a.sin()]
+        })
+        .collect();
+    let s = Scenario {
+        goal,
+        obstacles,
+        ..Scenario::default()
+    };
+    s.validate().unwrap();
+    for m in [Method::Sweep, Method::Levelset] {
+        let v = solve(&s, m, 181);
+        assert!(v.interpolate(s.start).is_infinite(), "{m:?}");
+        // Inside the ring the goal is reachable.
+        assert!(v.interpolate([25.0, 27.0]).is_finite(), "{m:?}");
+    }
+}
+
+#[test]
+fn narrow_passage_is_resolved_by_fine_grids() {
+    // Two discs with a 0.75 m gap between their unsafe edges on the straight path.
+    let s = Scenario {
+        start: [10.0, 20.0],
+        goal: [30.0, 20.0],
+        obstacles: vec![[20.0, 16.625], [20.0, 23.375]],
+        ..Scenario::default()
+    };
+    s.validate().unwrap();
+    let exact = chebyshev_time_to_disc(s.start, s.goal, s.goal_radius, 1.0);
+    let v = solve(&s, Method::Sweep, 361);
+    let t = v.interpolate(s.start);
+    assert!(
+        (t - exact).abs() < 1e-6,
+        "passage not found: {t} vs {exact}"
+    );
+}
+
+#[test]
+fn csv_layout_and_interpolation() {
+    let s = Scenario::default();
+    let v = solve(&s, Method::Sweep, 10);
+    let csv = v.to_csv();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 10);
+    assert!(lines.iter().all(|l| l.split(',').count() == 10));
+    let g = Grid::new(s.world, 10);
+    assert_eq!(g.node(9, 0), [45.0, 0.0]);
+    // Row j = 0 first, column i: the value at (x_3, y_0).
+    let cell: f64 = lines[0].split(',').nth(3).unwrap().parse().unwrap();
+    assert!((cell - v.at(3, 0)).abs() < 1e-6);
+    assert!(hjr::solve(&s, &SolveSettings::new(Method::Sweep, 2)).is_err());
+}

@@ -1,0 +1,8 @@
+//! Integration tests, one module per library module.
+
+mod cli;
+mod dynamics;
+mod hjr;
+mod pinn;
+mod scenario;
+mod sim;

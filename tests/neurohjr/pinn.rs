@@ -1,0 +1,234 @@
+//! The PINN: tangent gradients against finite differences, losses, training, save/load.
+
+use burn::tensor::{Device, Tensor, TensorData};
+use neurohjr::pinn::*;
+use neurohjr::scenario::Scenario;
+
+fn small_cfg() -> TrainConfig {
+    let mut cfg = TrainConfig::preset(Preset::Interactive);
+    cfg.model.hidden = 32;
+    cfg.sampling.n_collocation = 400;
+    cfg.sampling.n_boundary = 300;
+    cfg.batch = None;
+    cfg.seed = 3;
+    cfg
+}
+
+fn points(p: &[[f32; 2]], device: &Device) -> Tensor<2> {
+    let flat: Vec<f32> = p.iter().flatten().copied().collect();
+    Tensor::<2>::from_data(TensorData::new(flat, [p.len(), 2]), device)
+}
+
+fn col(t: Tensor<2>) -> Vec<f32> {
+    t.into_data().try_into_vec::<f32>().unwrap()
+}
+
+#[test]
+fn tangent_gradient_matches_finite_differences() {
+    let device = Device::flex();
+    let cfg = ModelConfig::default();
+    let m = PinnModel::init(&cfg, 7, &device);
+    let ps = [[3.0f32, 4.0], [20.0, 30.0], [44.0, 1.0], [22.5, 22.5]];
+    let f = m.forward(points(&ps, &device), true);
+    let vx = col(f.v_x.unwrap());
+    let vy = col(f.v_y.unwrap());
+    // Central differences in f64 of the plain-Rust forward (same weights, same recursion is not
+    // used: only V).
+    let w = PinnWeights::from_model(&m, cfg, String::new(), 0).unwrap();
+    let h = 1e-2;
+    for (k, p) in ps.iter().enumerate() {
+        let p = [f64::from(p[0]), f64::from(p[1])];
+        let fd_x = (w.eval([p[0] + h, p[1]]).1 - w.eval([p[0] - h, p[1]]).1) / (2.0 * h);
+        let fd_y = (w.eval([p[0], p[1] + h]).1 - w.eval([p[0], p[1] - h]).1) / (2.0 * h);
+        let scale = fd_x.abs().max(fd_y.abs()).max(1e-3);
+        assert!(
+            (f64::from(vx[k]) - fd_x).abs() / scale < 2e-2,
+            "{k}: {} vs {fd_x}",
+            vx[k]
+        );
+        assert!(
+            (f64::from(vy[k]) - fd_y).abs() / scale < 2e-2,
+            "{k}: {} vs {fd_y}",
+            vy[k]
+        );
+        // The plain-Rust tangent recursion gives the same gradient as the graph.
+        let (_, _, g) = w.eval_with_grad(p);
+        assert!((g[0] - f64::from(vx[k])).abs() < 1e-4 * scale.max(1.0));
+        assert!((g[1] - f64::from(vy[k])).abs() < 1e-4 * scale.max(1.0));
+    }
+}
+
+#[test]
+fn plain_forward_matches_burn() {
+    let device = Device::flex();
+    let cfg = ModelConfig::default();
+    let m = PinnModel::init(&cfg, 1, &device);
+    let w = PinnWeights::from_model(&m, cfg, String::new(), 0).unwrap();
+    let ps = [[1.0f32, 1.0], [40.0, 40.0], [10.0, 33.0]];
+    let f = m.forward(points(&ps, &device), false);
+    let u = col(f.u);
+    let v = col(f.v);
+    for (k, p) in ps.iter().enumerate() {
+        let (pu, pv) = w.eval([f64::from(p[0]), f64::from(p[1])]);
+        assert!((pv - f64::from(v[k])).abs() < 1e-4, "{pv} vs {}", v[k]);
+        assert!((pu[0] - f64::from(u[2 * k])).abs() < 1e-4);
+        assert!((pu[1] - f64::from(u[2 * k + 1])).abs() < 1e-4);
+        assert!(pu[0].abs() <= 1.0 && pu[1].abs() <= 1.0);
+    }
+}
+
+#[test]
+fn pde_loss_weight_gradient_matches_finite_differences() {
+    // d L_PDE / d w for a few weights of the first and last hidden layers, by the one backward
+    // through the tangent graph, against central differences of the loss (f32, so a loose 5 %).
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let mut cfg = small_cfg();
+    cfg.model.hidden = 16;
+    cfg.weights = LossWeights {
+        pde: 1.0,
+        value: 0.0,
+        obstacle: 0.0,
+        goal: 0.0,
+    };
+    let t = Trainer::new(&s, cfg, None).unwrap();
+    let w0 = t.weights().unwrap();
+    let smp = sample(&s, &cfg.sampling, 9);
+    let pde_of = |w: &PinnWeights| -> f64 {
+        // Recompute L_PDE = mean((∇V·u)²) in f64 from the plain forward.
+        let mut acc = 0.0;
+        for p in smp.points.iter().take(64) {
+            let (u, _, g) = w.eval_with_grad([f64::from(p[0]), f64::from(p[1])]);
+            acc += (g[0] * u[0] + g[1] * u[1]).powi(2);
+        }
+        acc / 64.0
+    };
+    let device = Device::flex().autodiff();
+    let model = w0.to_model(&device);
+    let sub: Vec<[f32; 2]> = smp.points.iter().take(64).copied().collect();
+    let f = model.forward(points(&sub, &device), true);
+    let ux = f.u.clone().narrow(1, 0, 1);
+    let uy = f.u.narrow(1, 1, 1);
+    let loss = f
+        .v_x
+        .unwrap()
+        .mul(ux)
+        .add(f.v_y.unwrap().mul(uy))
+        .square()
+        .mean();
+    let grads = loss.backward();
+    for (layer, idx) in [(0usize, 3usize), (0, 20), (2, 5), (2, 100)] {
+        let g = model.hidden[layer].w.val().grad(&grads).unwrap();
+        let g = col(g)[idx];
+        let h = 1e-2f32;
+        let mut wp = w0.clone();
+        wp.hidden[layer].w[idx] += h;
+        let mut wm = w0.clone();
+        wm.hidden[layer].w[idx] -= h;
+        let fd = (pde_of(&wp) - pde_of(&wm)) / (2.0 * f64::from(h));
+        let scale = fd.abs().max(1e-6);
+        assert!(
+            (f64::from(g) - fd).abs() / scale < 0.05,
+            "layer {layer} w[{idx}]: backward {g} vs fd {fd}"
+        );
+    }
+}
+
+#[test]
+fn training_lowers_the_losses_and_is_deterministic() {
+    let s = Scenario::builtin("scenario-2").unwrap();
+    let cfg = small_cfg();
+    let mut a = Trainer::new(&s, cfg, None).unwrap();
+    let first = a.step(1).loss;
+    let last = a.step(150).loss;
+    println!("first {first:?}\nlast {last:?}");
+    assert!(last.total < first.total, "{first:?} -> {last:?}");
+    assert!(last.value < first.value);
+    assert!(last.goal < first.goal);
+    let mut b = Trainer::new(&s, cfg, None).unwrap();
+    b.step(151);
+    assert_eq!(
+        a.weights().unwrap(),
+        b.weights().unwrap(),
+        "same seed, same weights"
+    );
+    assert_eq!(a.history.len(), 151);
+}
+
+#[test]
+fn weights_round_trip_through_json_and_warm_start() {
+    let s = Scenario::builtin("scenario-3").unwrap();
+    let cfg = small_cfg();
+    let mut t = Trainer::new(&s, cfg, None).unwrap();
+    t.step(20);
+    let w = t.weights().unwrap();
+    assert_eq!(w.scenario_hash, s.content_hash());
+    assert_eq!(w.epochs, 20);
+    let back = PinnWeights::from_json(&w.to_json()).unwrap();
+    assert_eq!(w, back);
+    for p in [[5.0, 5.0], [30.0, 12.0]] {
+        assert_eq!(w.eval(p), back.eval(p));
+    }
+    // Warm start continues from the same weights.
+    let t2 = Trainer::new(&s, cfg, Some(&back)).unwrap();
+    assert_eq!(t2.weights().unwrap().hidden, w.hidden);
+    assert_eq!(t2.epoch, 20);
+    // Bad files are refused with a reason.
+    assert!(PinnWeights::from_json("{").is_err());
+    let mut broken = w.clone();
+    broken.hidden[0].w.pop();
+    assert!(PinnWeights::from_json(&broken.to_json()).is_err());
+    let mut nan = w;
+    nan.value.b[0] = f32::NAN;
+    assert!(nan.validate().is_err());
+}
+
+#[test]
+fn settings_are_validated() {
+    let mut cfg = small_cfg();
+    cfg.lr = 0.0;
+    assert!(cfg.validate().is_err());
+    let mut cfg = small_cfg();
+    cfg.batch = Some(0);
+    assert!(cfg.validate().is_err());
+    let mut cfg = small_cfg();
+    cfg.weights.goal = f64::NAN;
+    assert!(cfg.validate().is_err());
+    let mut cfg = small_cfg();
+    cfg.model.depth = 0;
+    assert!(Trainer::new(&Scenario::default(), cfg, None).is_err());
+}
+
+#[test]
+fn sampling_follows_its_distribution() {
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let cfg = SamplingConfig::default();
+    let a = sample(&s, &cfg, 1);
+    assert_eq!(a, sample(&s, &cfg, 1));
+    assert_eq!(a.len(), 13_000);
+    let rd = s.unsafe_radius();
+    // The first N_c are in the safe region; the N_b boundary points sit near R_d.
+    for p in &a.points[..8000] {
+        let l = neurohjr::dynamics::unsafe_distance(
+            [f64::from(p[0]), f64::from(p[1])],
+            &s.obstacles,
+            rd,
+        );
+        assert!(l >= 0.0);
+    }
+    let near: usize = a.points[8000..]
+        .iter()
+        .filter(|p| {
+            let l = neurohjr::dynamics::unsafe_distance(
+                [f64::from(p[0]), f64::from(p[1])],
+                &s.obstacles,
+                rd,
+            );
+            l.abs() < 1.0
+        })
+        .count();
+    // |N(0, 0.5)| < 1 holds for 95 % of draws.
+    assert!(near as f64 > 0.9 * 5000.0, "{near}");
+    // V_true = max(l, −g): positive far from obstacles, negative inside unsafe discs.
+    assert!(v_true(s.obstacles[0], &s, 10.0) < 0.0);
+    assert!(v_true(s.goal, &s, 10.0) > 0.0);
+}

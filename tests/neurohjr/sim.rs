@@ -1,0 +1,139 @@
+//! Sensor, controllers and rollout metrics.
+
+use neurohjr::hjr::Method;
+use neurohjr::scenario::Scenario;
+use neurohjr::sim::*;
+
+#[test]
+fn sensor_reveals_within_range_and_remembers() {
+    let obs = [[10.0, 0.0], [30.0, 0.0]];
+    let mut s = Sensor::new(5.0, 2);
+    assert!(!s.sense([0.0, 0.0], &obs, 3.0)); // 10 − 3 = 7 > 5
+    assert!(s.sense([2.5, 0.0], &obs, 3.0)); // 7.5 − 3 = 4.5
+    assert_eq!(s.seen().collect::<Vec<_>>(), vec![0]);
+    assert!(!s.sense([0.0, 0.0], &obs, 3.0));
+    assert_eq!(s.seen().count(), 1);
+}
+
+#[test]
+fn straight_line_is_exact_without_obstacles() {
+    let s = Scenario::default();
+    let rec = rollout(
+        &s,
+        s.start,
+        None,
+        &mut StraightController::default(),
+        &RolloutConfig::default(),
+    );
+    let m = &rec.metrics;
+    assert!(m.reached && !m.collided && !m.violated);
+    // Diagonal at |u| = √2: 39 m each way less the goal radius 0.5 m along the diagonal.
+    let len = (39.0f64 * 2f64.sqrt()) - 0.5;
+    assert!((m.path_length_m - len).abs() < 0.2, "{}", m.path_length_m);
+    assert!((m.time_s - len / 2f64.sqrt()).abs() < 0.15, "{}", m.time_s);
+}
+
+#[test]
+fn straight_line_collides_on_the_builtins_and_says_so() {
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let rec = rollout(
+        &s,
+        s.start,
+        None,
+        &mut StraightController::default(),
+        &RolloutConfig::default(),
+    );
+    let m = &rec.metrics;
+    assert!(m.collided && m.violated && !m.reached);
+    assert_eq!(m.reason, Some(Reason::Collided));
+    assert!(m.min_clearance_m < -1.0);
+}
+
+#[test]
+fn hjr_controller_reaches_every_builtin_safely() {
+    for name in neurohjr::scenario::BUILTIN_NAMES {
+        let s = Scenario::builtin(name).unwrap();
+        for method in [Method::Sweep, Method::Levelset] {
+            let mut c = HjrController::new(
+                HjrControllerSettings {
+                    method,
+                    ..Default::default()
+                },
+                Default::default(),
+            );
+            let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
+            let m = &rec.metrics;
+            println!("{name} {method:?}: {m:?}");
+            assert!(m.reached, "{name} {method:?}: {m:?}");
+            assert!(!m.collided && !m.violated, "{name} {method:?}: {m:?}");
+            assert!(m.min_clearance_m >= 0.0);
+            assert!(m.replans >= 2, "it must replan as it senses obstacles");
+            // Never faster than the obstacle-free optimum.
+            let free =
+                neurohjr::dynamics::chebyshev_time_to_disc(s.start, s.goal, s.goal_radius, 1.0);
+            assert!(m.time_s >= free - 0.1);
+            // The trace is continuous: no step longer than √2 · u_max · Δt.
+            for w in rec.trace.windows(2) {
+                let d = neurohjr::scenario::dist(w[0].p, w[1].p);
+                assert!(d <= 2f64.sqrt() * 0.1 + 1e-9);
+            }
+            assert!((rec.trace.len() - 1) == m.steps);
+        }
+    }
+}
+
+#[test]
+fn unreachable_goal_ends_the_run_with_a_reason() {
+    let goal = [25.0, 25.0];
+    let obstacles: Vec<[f64; 2]> = (0..12)
+        .map(|k| {
+            let a = k as f64 / 12.0 * std::f64::consts::TAU;
+            [goal[0] + 6.0 * a.cos(), goal[1] + 6.0 * a.sin()]
+        })
+        .collect();
+    let s = Scenario {
+        goal,
+        obstacles,
+        ..Scenario::default()
+    };
+    let mut c = HjrController::new(
+        HjrControllerSettings {
+            method: Method::Sweep,
+            ..Default::default()
+        },
+        Default::default(),
+    );
+    let cfg = RolloutConfig {
+        sensor_range: 100.0,
+        ..Default::default()
+    };
+    let rec = rollout(&s, s.start, None, &mut c, &cfg);
+    assert!(!rec.metrics.reached);
+    assert_eq!(rec.metrics.reason, Some(Reason::Unreachable));
+}
+
+#[test]
+fn modelled_latency_adds_hold_time() {
+    let s = Scenario::builtin("scenario-2").unwrap();
+    let mk = || {
+        HjrController::new(
+            HjrControllerSettings {
+                method: Method::Sweep,
+                ..Default::default()
+            },
+            Default::default(),
+        )
+    };
+    let base = rollout(&s, s.start, None, &mut mk(), &RolloutConfig::default());
+    let cfg = RolloutConfig {
+        latency: Latency::Modeled(1e-5),
+        ..Default::default()
+    };
+    let slow = rollout(&s, s.start, None, &mut mk(), &cfg);
+    assert!(slow.metrics.hold_s > 0.0);
+    assert!(slow.metrics.reached);
+    let motion = slow.metrics.steps as f64 * 0.1;
+    assert!((slow.metrics.time_s - motion - slow.metrics.hold_s).abs() < 1e-9);
+    assert!(slow.trace.iter().any(|t| t.mode == Mode::Hold));
+    assert!(base.metrics.hold_s == 0.0);
+}

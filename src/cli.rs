@@ -2,6 +2,9 @@
 
 use clap::{Parser, Subcommand};
 use neurohjr::hjr::{self, Method, SolveSettings};
+use neurohjr::pinn::{
+    NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, TrainConfig, Trainer,
+};
 use neurohjr::scenario::{Placement, Scenario};
 use neurohjr::sim::{
     Controller, HjrController, HjrControllerSettings, RolloutConfig, StraightController, rollout,
@@ -44,9 +47,13 @@ enum Command {
         /// Scenario JSON file.
         #[arg(long)]
         scenario: PathBuf,
-        /// Controller: straight | hjr.
+        /// Controller: straight | hjr | neurohjr.
         #[arg(long, default_value = "hjr")]
         controller: String,
+        /// Model file of the `neurohjr` controller (trained with the interactive preset when
+        /// absent).
+        #[arg(long)]
+        model: Option<PathBuf>,
         /// Sensor range ρ, metres.
         #[arg(long, default_value_t = 5.0)]
         sensor_radius: f64,
@@ -56,6 +63,36 @@ enum Command {
         /// Print the metrics as one JSON object.
         #[arg(long)]
         json: bool,
+    },
+    /// Train the NeuroHJR network on a scenario and save the weights (JSON).
+    Train {
+        /// Scenario JSON file.
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Training preset: paper | interactive.
+        #[arg(long, default_value = "interactive")]
+        preset: Preset,
+        /// Override the preset's number of epochs (optimiser steps).
+        #[arg(long)]
+        epochs: Option<usize>,
+        /// Seed of the weights, points and batches.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output model file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Write the network's V on the node grid (same layout as `solve`).
+    Value {
+        /// Model file from `train`.
+        #[arg(long)]
+        model: PathBuf,
+        /// Nodes per axis.
+        #[arg(long, default_value_t = 181)]
+        nodes: usize,
+        /// Output CSV file.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Write a built-in or random scenario as JSON.
     Scenario {
@@ -98,6 +135,58 @@ pub fn run() -> i32 {
     }
 }
 
+/// Reads a model file and warns when it was trained on another scenario.
+fn load_model(path: &PathBuf, s: &Scenario) -> Result<PinnWeights, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read model {}: {e}", path.display()))?;
+    let w = PinnWeights::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if w.scenario_hash != s.content_hash() {
+        eprintln!(
+            "warning: {} was trained on another scenario (hash {}, this one {})",
+            path.display(),
+            w.scenario_hash,
+            s.content_hash()
+        );
+    }
+    Ok(w)
+}
+
+/// Trains with a progress bar on stderr (epoch, loss components, ETA).
+fn train_with_progress(s: &Scenario, cfg: TrainConfig) -> Result<PinnWeights, String> {
+    let mut t = Trainer::new(s, cfg, None).map_err(|e| e.to_string())?;
+    let bar = indicatif::ProgressBar::new(cfg.epochs as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} epochs  {msg}  ETA {eta}")
+            .map_err(|e| e.to_string())?,
+    );
+    let chunk = (cfg.epochs / 200).clamp(1, 25);
+    let last = t.train(chunk, &mut |r| {
+        bar.set_position(r.epoch as u64);
+        bar.set_message(format!(
+            "loss {:.4} (pde {:.2e} value {:.4} obstacle {:.4} goal {:.4})",
+            r.loss.total, r.loss.pde, r.loss.value, r.loss.obstacle, r.loss.goal
+        ));
+        true
+    });
+    bar.finish();
+    if t.nan_events > 0 {
+        eprintln!(
+            "note: {} non-finite losses; the last good weights were restored each time",
+            t.nan_events
+        );
+    }
+    eprintln!(
+        "trained {} epochs: loss {:.4} (pde {:.2e} value {:.4} obstacle {:.4} goal {:.4})",
+        last.epoch,
+        last.loss.total,
+        last.loss.pde,
+        last.loss.value,
+        last.loss.obstacle,
+        last.loss.goal
+    );
+    t.weights().map_err(|e| e.to_string())
+}
+
 /// Reads and validates a scenario file.
 fn load_scenario(path: &PathBuf) -> Result<Scenario, String> {
     let text = std::fs::read_to_string(path)
@@ -136,6 +225,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             sensor_radius,
             method,
             json,
+            model,
         } => {
             let s = load_scenario(&scenario)?;
             if !(sensor_radius.is_finite() && sensor_radius >= 0.0) {
@@ -156,8 +246,26 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                     },
                     cfg.dynamics,
                 )),
+                "neurohjr" => {
+                    let w = match model {
+                        Some(p) => load_model(&p, &s)?,
+                        None => {
+                            eprintln!(
+                                "no --model given: training with the interactive preset first"
+                            );
+                            train_with_progress(&s, TrainConfig::preset(Preset::Interactive))?
+                        }
+                    };
+                    Box::new(NeuroHjrController::new(
+                        w,
+                        NeuroHjrSettings::default(),
+                        cfg.dynamics,
+                    ))
+                }
                 other => {
-                    return Err(format!("unknown controller `{other}` (straight|hjr)"));
+                    return Err(format!(
+                        "unknown controller `{other}` (straight|hjr|neurohjr)"
+                    ));
                 }
             };
             let rec = rollout(&s, s.start, None, ctrl.as_mut(), &cfg);
@@ -180,6 +288,48 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                     m.compute_s
                 );
             }
+            Ok(())
+        }
+        Command::Train {
+            scenario,
+            preset,
+            epochs,
+            seed,
+            out,
+        } => {
+            let s = load_scenario(&scenario)?;
+            let mut cfg = TrainConfig::preset(preset);
+            if let Some(e) = epochs {
+                cfg.epochs = e;
+            }
+            cfg.seed = seed;
+            let w = train_with_progress(&s, cfg)?;
+            std::fs::write(&out, w.to_json())
+                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+            eprintln!("saved {} ({} epochs)", out.display(), w.epochs);
+            Ok(())
+        }
+        Command::Value { model, nodes, out } => {
+            let text = std::fs::read_to_string(&model)
+                .map_err(|e| format!("cannot read model {}: {e}", model.display()))?;
+            let w = PinnWeights::from_json(&text).map_err(|e| e.to_string())?;
+            if !(2..=4001).contains(&nodes) {
+                return Err(format!("--nodes must be in 2..=4001, got {nodes}"));
+            }
+            let grid = hjr::Grid::new(w.config.world, nodes);
+            let mut values = Vec::with_capacity(grid.len());
+            for j in 0..grid.ny {
+                for i in 0..grid.nx {
+                    values.push(w.eval(grid.node(i, j)).1);
+                }
+            }
+            let v = hjr::ValueGrid {
+                grid,
+                values,
+                work: 0,
+            };
+            std::fs::write(&out, v.to_csv())
+                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
             Ok(())
         }
         Command::Scenario {

@@ -5,6 +5,16 @@ use crate::dynamics::{BoxDynamics, segment_unsafe_distance};
 use crate::sim::controllers::straight_control;
 use crate::sim::{ControlOutput, Controller, Mode, Observation};
 
+/// Where the avoidance command comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControlSource {
+    /// The network's control head (the paper).
+    Head,
+    /// The network's value head: the straight-line command through the learned-value filter
+    /// (goal alignment subject to ∇V·u ≥ 0 near V = 0, the condition L_PDE and L_goal encode).
+    Value,
+}
+
 /// When to switch. Defaults: switch when the next straight step would come within 0.3 m of a
 /// sensed unsafe disc; resume when the whole segment to the goal clears them by 0.3 m.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,6 +26,10 @@ pub struct NeuroHjrSettings {
     pub resume_margin: f64,
     /// Scale the network's control to the full box speed along its direction. Default true.
     pub full_speed: bool,
+    /// Where the avoidance command comes from. Default the control head.
+    pub source: ControlSource,
+    /// Width of the learned-value safety filter, m of V (0 turns it off). Default 0.5.
+    pub filter_band: f64,
 }
 
 impl Default for NeuroHjrSettings {
@@ -24,6 +38,8 @@ impl Default for NeuroHjrSettings {
             switch_margin: 0.3,
             resume_margin: 0.3,
             full_speed: true,
+            filter_band: 0.5,
+            source: ControlSource::Head,
         }
     }
 }
@@ -52,6 +68,53 @@ impl NeuroHjrController {
     }
 }
 
+impl NeuroHjrController {
+    /// `u` scaled along its direction to |u|∞ = u_max, when `full_speed` is set.
+    fn full_speed(&self, u: [f64; 2]) -> [f64; 2] {
+        let linf = u[0].abs().max(u[1].abs());
+        if self.settings.full_speed && linf > 1e-6 {
+            let k = self.dynamics.u_max / linf;
+            [u[0] * k, u[1] * k]
+        } else {
+            u
+        }
+    }
+
+    /// The learned-value safety filter: within `filter_band` of the learned boundary V = 0,
+    /// the component of u into lower V (−∇V) is removed, so the vehicle slides along the level
+    /// set; below half the band it is pushed out along ∇V. Where the projection leaves nothing,
+    /// the tangent that best points to the goal is taken.
+    fn filter(&self, u: [f64; 2], v: f64, g: [f64; 2], p: [f64; 2], goal: [f64; 2]) -> [f64; 2] {
+        let band = self.settings.filter_band;
+        let gn = (g[0] * g[0] + g[1] * g[1]).sqrt();
+        if band <= 0.0 || v >= band || gn < 1e-9 {
+            return u;
+        }
+        let n = [g[0] / gn, g[1] / gn];
+        let inward = u[0] * n[0] + u[1] * n[1];
+        let mut w = if inward < 0.0 {
+            [u[0] - inward * n[0], u[1] - inward * n[1]]
+        } else {
+            u
+        };
+        if w[0].abs().max(w[1].abs()) < 1e-3 {
+            let t = [-n[1], n[0]];
+            let r = [goal[0] - p[0], goal[1] - p[1]];
+            let s = if t[0] * r[0] + t[1] * r[1] >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
+            w = [s * t[0], s * t[1]];
+        }
+        if v < 0.5 * band {
+            let k = (0.5 * band - v) / (0.5 * band);
+            w = [w[0] + k * n[0], w[1] + k * n[1]];
+        }
+        w
+    }
+}
+
 impl Controller for NeuroHjrController {
     fn name(&self) -> &str {
         "neurohjr"
@@ -75,17 +138,16 @@ impl Controller for NeuroHjrController {
             }
         }
         if self.neural {
-            let (u, _) = self.weights.eval(p);
+            let (u, v, g) = self.weights.eval_with_grad(p);
             // The network gives the direction; drive it at the full box speed (the control head
             // learns small magnitudes where L_PDE and L_goal disagree, and the vehicle would
-            // crawl).
-            let linf = u[0].abs().max(u[1].abs());
-            let u = if self.settings.full_speed && linf > 1e-6 {
-                let k = self.dynamics.u_max / linf;
-                [u[0] * k, u[1] * k]
-            } else {
-                u
+            // crawl). The filter acts on the full-speed command.
+            let base = match self.settings.source {
+                ControlSource::Head => u,
+                ControlSource::Value => straight,
             };
+            let u = self.full_speed(base);
+            let u = self.full_speed(self.filter(u, v, g, p, obs.map.goal));
             ControlOutput {
                 u,
                 mode: Mode::Neural,

@@ -8,7 +8,7 @@ mod sampling;
 mod train;
 mod weights;
 
-pub use controller::{NeuroHjrController, NeuroHjrSettings};
+pub use controller::{ControlSource, NeuroHjrController, NeuroHjrSettings};
 pub use loss::{LossComponents, LossWeights, losses, v_true};
 pub use model::{Forward, PinnModel};
 pub use sampling::{Samples, SamplingConfig, sample};
@@ -36,6 +36,9 @@ pub struct ModelConfig {
     pub activation: Activation,
     /// Control bound per axis (the control head's tanh is scaled by it). Default 1.
     pub u_max: f64,
+    /// Scale of the first layer's initial weights over Glorot's (a tanh MLP on [−1, 1] starts
+    /// very smooth; obstacles are ~1/15 of the world). Default 1.
+    pub first_gain: f64,
     /// World size for the input normalisation x̂ = 2x/W − 1. Default 45 × 45.
     pub world: [f64; 2],
 }
@@ -46,6 +49,7 @@ impl Default for ModelConfig {
             hidden: 128,
             depth: 3,
             activation: Activation::Tanh,
+            first_gain: 1.0,
             u_max: 1.0,
             world: [45.0, 45.0],
         }
@@ -81,6 +85,12 @@ impl ModelConfig {
             return Err(PinnError::Setting {
                 field: "depth",
                 why: format!("must be in 1..=8, got {}", self.depth),
+            });
+        }
+        if !(self.first_gain > 0.0 && self.first_gain <= 100.0) {
+            return Err(PinnError::Setting {
+                field: "first_gain",
+                why: "must be in (0, 100]".into(),
             });
         }
         if !(self.u_max > 0.0 && self.u_max.is_finite()) {

@@ -64,8 +64,8 @@ impl PinnModel {
     /// platform) and zero biases.
     pub fn init(cfg: &ModelConfig, seed: u64, device: &Device) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut dense = |d_in: usize, d_out: usize| {
-            let a = (6.0 / (d_in + d_out) as f64).sqrt();
+        let mut dense = |d_in: usize, d_out: usize, gain: f64| {
+            let a = gain * (6.0 / (d_in + d_out) as f64).sqrt();
             let w: Vec<f32> = (0..d_in * d_out)
                 .map(|_| ((rng.random::<f64>() * 2.0 - 1.0) * a) as f32)
                 .collect();
@@ -73,12 +73,13 @@ impl PinnModel {
         };
         let mut hidden = Vec::new();
         let mut d_in = 2;
-        for _ in 0..cfg.depth {
-            hidden.push(dense(d_in, cfg.hidden));
+        for l in 0..cfg.depth {
+            let gain = if l == 0 { cfg.first_gain } else { 1.0 };
+            hidden.push(dense(d_in, cfg.hidden, gain));
             d_in = cfg.hidden;
         }
-        let control = dense(cfg.hidden, 2);
-        let value = dense(cfg.hidden, 1);
+        let control = dense(cfg.hidden, 2, 1.0);
+        let value = dense(cfg.hidden, 1, 1.0);
         Self {
             hidden,
             control,

@@ -19,7 +19,8 @@ use serde::{Deserialize, Serialize};
 pub enum Preset {
     /// The paper: 13 000 points, full batch, Adam 1e-3, 10 000 epochs.
     Paper,
-    /// A usable policy quickly: the same points, mini-batches of 512, 1500 steps.
+    /// A usable policy quickly: the same points, mini-batches of 512, 1500 steps, value warm-up,
+    /// reweighted losses (see [`TrainConfig::preset`]).
     Interactive,
 }
 
@@ -53,6 +54,9 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Δt of the one-step prediction in L_obstacle, s. Default 0.1.
     pub dt: f64,
+    /// First steps that train L_value alone, so that ∇V is meaningful before the control losses
+    /// act (otherwise L_goal saturates the control head first). Paper: 0.
+    pub value_warmup: usize,
 }
 
 impl TrainConfig {
@@ -67,12 +71,31 @@ impl TrainConfig {
             batch: None,
             seed: 0,
             dt: 0.1,
+            value_warmup: 0,
         };
         match p {
             Preset::Paper => base,
+            // Chosen by measurement on the built-ins (docs/method.md): with the paper's weights
+            // the control head saturates towards the goal within a few hundred steps and never
+            // learns to avoid; a value warm-up, a sharper first layer, a larger step and weights
+            // that let L_PDE and L_obstacle (over a 1 s prediction) outweigh L_goal give a
+            // usable policy in 1500 mini-batch steps (~20 s here).
             Preset::Interactive => Self {
+                model: ModelConfig {
+                    first_gain: 5.0,
+                    ..base.model
+                },
+                weights: LossWeights {
+                    pde: 30.0,
+                    value: 1.0,
+                    obstacle: 10.0,
+                    goal: 0.1,
+                },
+                lr: 3e-3,
                 epochs: 1500,
                 batch: Some(512),
+                dt: 1.0,
+                value_warmup: 500,
                 ..base
             },
         }
@@ -258,13 +281,17 @@ impl Trainer {
                 }
                 _ => self.data.clone(),
             };
-            let (total, parts) = losses(
-                &model,
-                &batch,
-                &self.cfg.weights,
-                self.unsafe_radius,
-                self.cfg.dt,
-            );
+            let weights = if self.epoch < self.cfg.value_warmup {
+                LossWeights {
+                    pde: 0.0,
+                    obstacle: 0.0,
+                    goal: 0.0,
+                    ..self.cfg.weights
+                }
+            } else {
+                self.cfg.weights
+            };
+            let (total, parts) = losses(&model, &batch, &weights, self.unsafe_radius, self.cfg.dt);
             let read = |t: Tensor<1>| f64::from(t.into_scalar::<f32>());
             let loss = LossComponents {
                 total: read(total.clone()),

@@ -139,3 +139,80 @@ fn bench_prints_json_lines() {
     let out = bin().args(["bench", "--only", "nope"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn train_value_and_simulate_with_a_model() {
+    let s = tmp("train-s1.json");
+    assert!(
+        bin()
+            .args(["scenario", "--builtin", "scenario-1", "--out"])
+            .arg(&s)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let m = tmp("m1.json");
+    let out = bin()
+        .args([
+            "train",
+            "--preset",
+            "interactive",
+            "--epochs",
+            "20",
+            "--scenario",
+        ])
+        .arg(&s)
+        .arg("--out")
+        .arg(&m)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let w = neurohjr::pinn::PinnWeights::from_json(&std::fs::read_to_string(&m).unwrap()).unwrap();
+    assert_eq!(w.epochs, 20);
+    let csv = tmp("v1.csv");
+    let out = bin()
+        .args(["value", "--nodes", "50", "--model"])
+        .arg(&m)
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 50);
+    let v: f64 = text
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .nth(7)
+        .unwrap()
+        .parse()
+        .unwrap();
+    let grid = neurohjr::hjr::Grid::new([45.0, 45.0], 50);
+    assert!((v - w.eval(grid.node(7, 0)).1).abs() < 1e-5);
+    let out = bin()
+        .args(["simulate", "--controller", "neurohjr", "--json", "--model"])
+        .arg(&m)
+        .arg("--scenario")
+        .arg(&s)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(r["steps"].as_u64().unwrap() > 0);
+    // A broken model file is refused with exit code 2.
+    std::fs::write(&m, "{\"config\":1}").unwrap();
+    let out = bin()
+        .args(["simulate", "--controller", "neurohjr", "--model"])
+        .arg(&m)
+        .arg("--scenario")
+        .arg(&s)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -232,3 +232,33 @@ fn sampling_follows_its_distribution() {
     assert!(v_true(s.obstacles[0], &s, 10.0) < 0.0);
     assert!(v_true(s.goal, &s, 10.0) > 0.0);
 }
+
+#[test]
+fn interactive_policy_avoids_on_scenario_1() {
+    // Regression guard for the interactive preset on scenario-1, where it reaches the goal with
+    // no collision and no violation (measured 41.6 s, clearance 0.31 m). Scenarios 2 and 3 are
+    // not yet passed (see docs/method.md): this is not the full criterion.
+    use neurohjr::sim::{RolloutConfig, rollout};
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let mut t = Trainer::new(&s, TrainConfig::preset(Preset::Interactive), None).unwrap();
+    t.step(1500);
+    let mut c = NeuroHjrController::new(
+        t.weights().unwrap(),
+        NeuroHjrSettings::default(),
+        Default::default(),
+    );
+    let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
+    let m = &rec.metrics;
+    println!("{m:?}");
+    assert!(m.reached && !m.collided && !m.violated, "{m:?}");
+    assert!(
+        rec.trace
+            .iter()
+            .any(|t| t.mode == neurohjr::sim::Mode::Neural)
+    );
+    assert!(
+        rec.trace
+            .iter()
+            .any(|t| t.mode == neurohjr::sim::Mode::Straight)
+    );
+}

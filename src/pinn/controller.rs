@@ -54,6 +54,8 @@ pub struct NeuroHjrController {
     /// Vehicle model.
     pub dynamics: BoxDynamics,
     neural: bool,
+    /// Which way round the current avoidance slides (+1 or −1), chosen once per avoidance.
+    side: Option<f64>,
 }
 
 impl NeuroHjrController {
@@ -64,6 +66,7 @@ impl NeuroHjrController {
             settings,
             dynamics,
             neural: false,
+            side: None,
         }
     }
 }
@@ -80,11 +83,10 @@ impl NeuroHjrController {
         }
     }
 
-    /// The learned-value safety filter: within `filter_band` of the learned boundary V = 0,
-    /// the component of u into lower V (−∇V) is removed, so the vehicle slides along the level
-    /// set; below half the band it is pushed out along ∇V. Where the projection leaves nothing,
-    /// the tangent that best points to the goal is taken.
-    fn filter(&self, u: [f64; 2], v: f64, g: [f64; 2], p: [f64; 2], goal: [f64; 2]) -> [f64; 2] {
+    /// The learned-value safety filter: within `filter_band` of the learned boundary V = 0, a
+    /// command into lower V (u·∇V < 0) is replaced by the tangent of the level set, the same way
+    /// round for the whole avoidance; below half the band it is pushed out along ∇V.
+    fn filter(&mut self, u: [f64; 2], v: f64, g: [f64; 2], p: [f64; 2], goal: [f64; 2]) -> [f64; 2] {
         let band = self.settings.filter_band;
         let gn = (g[0] * g[0] + g[1] * g[1]).sqrt();
         if band <= 0.0 || v >= band || gn < 1e-9 {
@@ -92,20 +94,21 @@ impl NeuroHjrController {
         }
         let n = [g[0] / gn, g[1] / gn];
         let inward = u[0] * n[0] + u[1] * n[1];
-        let mut w = if inward < 0.0 {
-            [u[0] - inward * n[0], u[1] - inward * n[1]]
-        } else {
-            u
-        };
-        if w[0].abs().max(w[1].abs()) < 1e-3 {
+        let mut w = u;
+        if inward < 0.0 {
+            // Slide along the level set, always the same way round during one avoidance (the
+            // side that first pointed to the goal): without this commitment the command can
+            // flip between two steps and the vehicle stalls.
             let t = [-n[1], n[0]];
-            let r = [goal[0] - p[0], goal[1] - p[1]];
-            let s = if t[0] * r[0] + t[1] * r[1] >= 0.0 {
-                1.0
-            } else {
-                -1.0
-            };
-            w = [s * t[0], s * t[1]];
+            let side = *self.side.get_or_insert_with(|| {
+                let r = [goal[0] - p[0], goal[1] - p[1]];
+                if t[0] * r[0] + t[1] * r[1] >= 0.0 {
+                    1.0
+                } else {
+                    -1.0
+                }
+            });
+            w = [side * t[0], side * t[1]];
         }
         if v < 0.5 * band {
             let k = (0.5 * band - v) / (0.5 * band);
@@ -121,6 +124,7 @@ impl Controller for NeuroHjrController {
     }
     fn reset(&mut self) {
         self.neural = false;
+        self.side = None;
     }
     fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
         let p = obs.position;
@@ -130,6 +134,7 @@ impl Controller for NeuroHjrController {
         if self.neural {
             if segment_unsafe_distance(p, obs.map.goal, known, rd) >= self.settings.resume_margin {
                 self.neural = false;
+                self.side = None;
             }
         } else {
             let next = self.dynamics.step(p, straight);
@@ -147,7 +152,8 @@ impl Controller for NeuroHjrController {
                 ControlSource::Value => straight,
             };
             let u = self.full_speed(base);
-            let u = self.full_speed(self.filter(u, v, g, p, obs.map.goal));
+            let filtered = self.filter(u, v, g, p, obs.map.goal);
+            let u = self.full_speed(filtered);
             ControlOutput {
                 u,
                 mode: Mode::Neural,

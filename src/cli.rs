@@ -5,6 +5,7 @@ use neurohjr::hjr::{self, Method, SolveSettings};
 use neurohjr::pinn::{
     NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, TrainConfig, Trainer,
 };
+use neurohjr::report::{LatencyMode, ReproduceConfig};
 use neurohjr::scenario::{Placement, Scenario};
 use neurohjr::sim::{
     Controller, HjrController, HjrControllerSettings, RolloutConfig, StraightController, rollout,
@@ -93,6 +94,28 @@ enum Command {
         /// Output CSV file.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Reproduce the paper's evaluation: Monte Carlo, Tables I–III, safety, accuracy,
+    /// verification. Writes Markdown and CSV into --out and prints the Markdown.
+    Reproduce {
+        /// Monte Carlo runs per scenario and method.
+        #[arg(long)]
+        runs: Option<usize>,
+        /// Latency model: none | measured | modeled.
+        #[arg(long, default_value = "modeled")]
+        latency: LatencyMode,
+        /// Output folder.
+        #[arg(long, default_value = "out/reproduce")]
+        out: PathBuf,
+        /// 5 runs, the interactive preset, 200 verification rollouts.
+        #[arg(long)]
+        quick: bool,
+        /// Verification rollouts per scenario.
+        #[arg(long)]
+        verify: Option<usize>,
+        /// Training preset (default: paper, or interactive with --quick).
+        #[arg(long)]
+        preset: Option<Preset>,
     },
     /// Write a built-in or random scenario as JSON.
     Scenario {
@@ -185,6 +208,131 @@ fn train_with_progress(s: &Scenario, cfg: TrainConfig) -> Result<PinnWeights, St
         last.loss.goal
     );
     t.weights().map_err(|e| e.to_string())
+}
+
+/// FNV-1a of a string, as hex.
+fn fnv(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The `reproduce` command: trains (or loads cached) networks, runs everything, writes tables.
+fn reproduce_cmd(
+    runs: Option<usize>,
+    latency: LatencyMode,
+    out: PathBuf,
+    quick: bool,
+    verify: Option<usize>,
+    preset: Option<Preset>,
+) -> Result<(), String> {
+    let mut cfg = if quick {
+        ReproduceConfig::quick()
+    } else {
+        ReproduceConfig::default()
+    };
+    cfg.latency = latency;
+    if let Some(r) = runs {
+        cfg.runs = r;
+    }
+    if let Some(k) = verify {
+        cfg.verify_k = k;
+    }
+    if let Some(p) = preset {
+        cfg.preset = p;
+    }
+    let models_dir = out.join("models");
+    std::fs::create_dir_all(&models_dir)
+        .map_err(|e| format!("cannot create {}: {e}", models_dir.display()))?;
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}%  {msg}  {elapsed}")
+            .map_err(|e| e.to_string())?,
+    );
+    let mut models = |s: &Scenario, tc: &TrainConfig| -> Result<(PinnWeights, f64, bool), String> {
+        let key = format!(
+            "{}-{}",
+            s.content_hash(),
+            fnv(&serde_json::to_string(tc).map_err(|e| e.to_string())?)
+        );
+        let path = models_dir.join(format!("{key}.json"));
+        if let Ok(text) = std::fs::read_to_string(&path)
+            && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+            && let Some(w) = v.get("weights")
+            && let Ok(w) = PinnWeights::from_json(&w.to_string())
+        {
+            let secs = v
+                .get("seconds")
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN);
+            return Ok((w, secs, true));
+        }
+        let clock = web_time::Instant::now();
+        let mut t = Trainer::new(s, *tc, None).map_err(|e| e.to_string())?;
+        t.train(50, &mut |_| true);
+        let w = t.weights().map_err(|e| e.to_string())?;
+        let secs = clock.elapsed().as_secs_f64();
+        let doc = serde_json::json!({"seconds": secs, "weights": w});
+        std::fs::write(&path, doc.to_string())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        Ok((w, secs, false))
+    };
+    let mut progress = |msg: &str, f: f64| {
+        bar.set_position((f * 1000.0) as u64);
+        bar.set_message(msg.to_string());
+    };
+    let report = neurohjr::report::reproduce(&cfg, &mut models, &mut progress)?;
+    bar.finish_and_clear();
+    let tables = neurohjr::report::tables(&report);
+    let mut md = format!(
+        "## NeuroHJR reproduction\n\nruns {} per scenario and method, preset {:?}, latency {:?} \
+         (grid {:.3e} s per node update, network {:.3e} s per evaluation), sensor noise σ {} m, \
+         start jitter ±{} m, seed {}.\n\n",
+        cfg.runs,
+        cfg.preset,
+        cfg.latency,
+        report.grid_s_per_unit,
+        report.nn_s_per_eval,
+        cfg.sensor_sigma,
+        cfg.start_jitter,
+        cfg.seed
+    );
+    for t in &tables {
+        md.push_str(&t.markdown());
+        md.push('\n');
+        let p = out.join(format!("{}.csv", t.name));
+        std::fs::write(&p, t.csv()).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    }
+    let clip = TrainConfig::preset(cfg.preset).sampling.value_clip;
+    let pngs = neurohjr::report::plots::write_all(
+        &out,
+        &report.networks,
+        &cfg.ablation_scenario,
+        &cfg.ablation_radii,
+        clip,
+    )?;
+    md.push_str("Figures: ");
+    md.push_str(
+        &pngs
+            .iter()
+            .filter_map(|p| p.file_name().map(|f| f.to_string_lossy().to_string()))
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
+    md.push('\n');
+    let p = out.join("results.md");
+    std::fs::write(&p, &md).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    let p = out.join("report.json");
+    std::fs::write(
+        &p,
+        serde_json::to_string(&report).map_err(|e| e.to_string())?,
+    )
+    .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    print!("{md}");
+    Ok(())
 }
 
 /// Reads and validates a scenario file.
@@ -332,6 +480,14 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                 .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
             Ok(())
         }
+        Command::Reproduce {
+            runs,
+            latency,
+            out,
+            quick,
+            verify,
+            preset,
+        } => reproduce_cmd(runs, latency, out, quick, verify, preset),
         Command::Scenario {
             builtin,
             random,

@@ -9,3 +9,4 @@ pub mod sim;
 pub use scenario::{Point, Scenario, ScenarioError};
 pub mod bench;
 pub mod pinn;
+pub mod report;

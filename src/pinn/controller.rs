@@ -86,7 +86,14 @@ impl NeuroHjrController {
     /// The learned-value safety filter: within `filter_band` of the learned boundary V = 0, a
     /// command into lower V (u·∇V < 0) is replaced by the tangent of the level set, the same way
     /// round for the whole avoidance; below half the band it is pushed out along ∇V.
-    fn filter(&mut self, u: [f64; 2], v: f64, g: [f64; 2], p: [f64; 2], goal: [f64; 2]) -> [f64; 2] {
+    fn filter(
+        &mut self,
+        u: [f64; 2],
+        v: f64,
+        g: [f64; 2],
+        p: [f64; 2],
+        goal: [f64; 2],
+    ) -> [f64; 2] {
         let band = self.settings.filter_band;
         let gn = (g[0] * g[0] + g[1] * g[1]).sqrt();
         if band <= 0.0 || v >= band || gn < 1e-9 {

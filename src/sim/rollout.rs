@@ -172,6 +172,9 @@ pub fn rollout(
         }
         if out.replanned {
             m.replans += 1;
+        }
+        // Computing a plan (or a network evaluation) stalls the vehicle under a latency model.
+        if out.replanned || out.work > 0 {
             let hold = match cfg.latency {
                 Latency::None => 0.0,
                 Latency::Measured => spent,

@@ -4,5 +4,6 @@ mod cli;
 mod dynamics;
 mod hjr;
 mod pinn;
+mod report;
 mod scenario;
 mod sim;

@@ -1,0 +1,497 @@
+//! The paper's evaluation: Monte Carlo over the built-in scenarios, a compute-latency model,
+//! Tables I–III, safety counts, value accuracy and a statistical safety verdict.
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod plots;
+mod stats;
+mod tables;
+
+pub use stats::{binomial_cdf, clopper_pearson_upper, mean_std};
+pub use tables::{Tables, tables};
+
+use crate::dynamics::unsafe_distance;
+use crate::hjr::{self, HjrPolicy, Method, PolicySettings, SolveSettings};
+use crate::pinn::{NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, TrainConfig};
+use crate::scenario::{Point, Scenario};
+use crate::sim::{
+    Controller, HjrController, HjrControllerSettings, Latency, Metrics, RolloutConfig, rollout,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// How compute time stalls the vehicle in the evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LatencyMode {
+    /// Motion time only.
+    None,
+    /// The measured wall time of each computation on this machine.
+    Measured,
+    /// Work units × a constant calibrated on this machine at the start of the run.
+    Modeled,
+}
+
+impl std::str::FromStr for LatencyMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "none" => Ok(Self::None),
+            "measured" => Ok(Self::Measured),
+            "modeled" | "modelled" => Ok(Self::Modeled),
+            o => Err(format!("unknown latency `{o}` (none|measured|modeled)")),
+        }
+    }
+}
+
+/// Settings of a reproduction. Defaults: the paper's protocol.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReproduceConfig {
+    /// Monte Carlo runs per scenario and method. Default 50.
+    pub runs: usize,
+    /// Training preset of the networks. Default paper.
+    pub preset: Preset,
+    /// Latency model. Default modeled.
+    pub latency: LatencyMode,
+    /// Sensor radius of Tables I, II and the safety table, m. Default 5.
+    pub sensor_radius: f64,
+    /// Sensor radii of Table III. Default 3, 5, 7.
+    pub ablation_radii: Vec<f64>,
+    /// Scenario of Table III. Default scenario-2.
+    pub ablation_scenario: String,
+    /// Start perturbation, uniform ±this per axis, m. Default 0.5.
+    pub start_jitter: f64,
+    /// Sensed obstacle positions perturbed by N(0, σ²) per axis, m. Default 0.05.
+    pub sensor_sigma: f64,
+    /// Verification rollouts per scenario. Default 1000.
+    pub verify_k: usize,
+    /// Verification confidence 1 − β. Default β = 1e-3.
+    pub beta: f64,
+    /// Grid nodes of the value-accuracy comparison. Default 181.
+    pub accuracy_nodes: usize,
+    /// Conventional HJR grid method. Default level set.
+    pub hjr_method: Method,
+    /// Seed of all perturbations. Default 2024.
+    pub seed: u64,
+}
+
+impl Default for ReproduceConfig {
+    fn default() -> Self {
+        Self {
+            runs: 50,
+            preset: Preset::Paper,
+            latency: LatencyMode::Modeled,
+            sensor_radius: 5.0,
+            ablation_radii: vec![3.0, 5.0, 7.0],
+            ablation_scenario: "scenario-2".into(),
+            start_jitter: 0.5,
+            sensor_sigma: 0.05,
+            verify_k: 1000,
+            beta: 1e-3,
+            accuracy_nodes: 181,
+            hjr_method: Method::Levelset,
+            seed: 2024,
+        }
+    }
+}
+
+impl ReproduceConfig {
+    /// The `--quick` settings: 5 runs, the interactive preset, 200 verification rollouts.
+    pub fn quick() -> Self {
+        Self {
+            runs: 5,
+            preset: Preset::Interactive,
+            verify_k: 200,
+            ..Self::default()
+        }
+    }
+}
+
+/// One Monte Carlo run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRow {
+    /// Built-in scenario name.
+    pub scenario: String,
+    /// `neurohjr` or `hjr`.
+    pub method: String,
+    /// Run index (the same perturbation for both methods).
+    pub run: usize,
+    /// Sensor radius, m.
+    pub sensor_radius: f64,
+    /// The perturbed start.
+    pub start: Point,
+    /// Metrics.
+    pub metrics: Metrics,
+}
+
+/// Value accuracy of one network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AccuracyRow {
+    /// Scenario.
+    pub scenario: String,
+    /// Mean |V_nn − V_true| over the grid nodes.
+    pub mae: f64,
+    /// Largest |V_nn − V_true|.
+    pub max_error: f64,
+    /// IoU of the safe sets {V_nn ≥ 0} and {V_true ≥ 0}.
+    pub safe_iou: f64,
+    /// Mean angle between the network's control and the grid-optimal control on free space,
+    /// degrees.
+    pub control_angle_deg: f64,
+}
+
+/// The statistical safety verdict of one network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VerifyRow {
+    /// Scenario.
+    pub scenario: String,
+    /// Rollouts from uniform safe starts.
+    pub k: usize,
+    /// Rollouts that entered an unsafe disc.
+    pub violations: usize,
+    /// Rollouts that reached the goal.
+    pub reached: usize,
+    /// Clopper-Pearson upper bound on the violation rate at confidence 1 − β.
+    pub upper_bound: f64,
+    /// β.
+    pub beta: f64,
+}
+
+/// Training cost of one network (offline compute, reported, never hidden).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainRow {
+    /// Scenario.
+    pub scenario: String,
+    /// Wall time of the training, s (as recorded when it was trained).
+    pub seconds: f64,
+    /// Epochs.
+    pub epochs: usize,
+    /// Taken from the cache.
+    pub cached: bool,
+}
+
+/// Everything a reproduction measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// The settings.
+    pub config: ReproduceConfig,
+    /// Modelled latency: seconds per grid node update (calibrated here).
+    pub grid_s_per_unit: f64,
+    /// Modelled latency: seconds per network evaluation (calibrated here).
+    pub nn_s_per_eval: f64,
+    /// Every run.
+    pub runs: Vec<RunRow>,
+    /// Value accuracy per scenario.
+    pub accuracy: Vec<AccuracyRow>,
+    /// Verification per scenario.
+    pub verification: Vec<VerifyRow>,
+    /// Training per scenario.
+    pub training: Vec<TrainRow>,
+    /// The networks used, per built-in scenario (not written to the JSON report).
+    #[serde(skip)]
+    pub networks: Vec<(String, Scenario, PinnWeights)>,
+}
+
+/// A trained network for a scenario, from a cache or freshly trained: `(weights, seconds,
+/// cached)`. The CLI supplies one that caches on disk.
+pub type ModelSource<'a> =
+    dyn FnMut(&Scenario, &TrainConfig) -> Result<(PinnWeights, f64, bool), String> + 'a;
+
+/// Progress: a message and the fraction done.
+pub type Progress<'a> = dyn FnMut(&str, f64) + 'a;
+
+/// Maps in parallel natively, sequentially on the web.
+fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        items.par_iter().map(f).collect()
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        items.iter().map(f).collect()
+    }
+}
+
+/// A perturbed start and sensed obstacle set for run `k` of scenario `s`.
+pub fn perturbation(
+    s: &Scenario,
+    cfg: &ReproduceConfig,
+    salt: u64,
+    k: usize,
+) -> (Point, Vec<Point>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(
+        cfg.seed ^ salt.rotate_left(17) ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+    );
+    let rd = s.unsafe_radius();
+    let mut start = s.start;
+    for _ in 0..100 {
+        let c = [
+            s.start[0] + (rng.random::<f64>() * 2.0 - 1.0) * cfg.start_jitter,
+            s.start[1] + (rng.random::<f64>() * 2.0 - 1.0) * cfg.start_jitter,
+        ];
+        let inside = (0.0..=s.world[0]).contains(&c[0]) && (0.0..=s.world[1]).contains(&c[1]);
+        if inside && unsafe_distance(c, &s.obstacles, rd) >= 0.0 {
+            start = c;
+            break;
+        }
+    }
+    let mut normal = || {
+        let u1: f64 = rng.random::<f64>().max(1e-300);
+        let u2: f64 = rng.random();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    let sensed = s
+        .obstacles
+        .iter()
+        .map(|o| {
+            [
+                o[0] + cfg.sensor_sigma * normal(),
+                o[1] + cfg.sensor_sigma * normal(),
+            ]
+        })
+        .collect();
+    (start, sensed)
+}
+
+/// Calibrates the modelled latency constants on this machine: (s per grid node update, s per
+/// network evaluation).
+pub fn calibrate(weights: &PinnWeights) -> (f64, f64) {
+    let s = Scenario::builtin("scenario-1").unwrap_or_default();
+    let st = SolveSettings::new(Method::Levelset, 91);
+    let clock = web_time::Instant::now();
+    let work = hjr::solve(&s, &st).map(|v| v.work).unwrap_or(1).max(1);
+    let grid = clock.elapsed().as_secs_f64() / work as f64;
+    let clock = web_time::Instant::now();
+    for k in 0..2000 {
+        std::hint::black_box(weights.eval([k as f64 * 0.02, 10.0]));
+    }
+    let nn = clock.elapsed().as_secs_f64() / 2000.0;
+    (grid, nn)
+}
+
+fn latency(mode: LatencyMode, per_unit: f64) -> Latency {
+    match mode {
+        LatencyMode::None => Latency::None,
+        LatencyMode::Measured => Latency::Measured,
+        LatencyMode::Modeled => Latency::Modeled(per_unit),
+    }
+}
+
+fn salt(name: &str) -> u64 {
+    name.bytes()
+        .fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(u64::from(b)))
+}
+
+/// Runs `runs` perturbed pairs (NeuroHJR, conventional HJR) on `s` with sensor radius `rho`.
+fn monte_carlo(
+    name: &str,
+    s: &Scenario,
+    w: &PinnWeights,
+    cfg: &ReproduceConfig,
+    rho: f64,
+    consts: (f64, f64),
+) -> Vec<RunRow> {
+    let idx: Vec<usize> = (0..cfg.runs).collect();
+    let rows = par_map(&idx, |&k| {
+        let (start, sensed) = perturbation(s, cfg, salt(name), k);
+        let mut out = Vec::with_capacity(2);
+        for method in ["neurohjr", "hjr"] {
+            let (mut ctrl, per_unit): (Box<dyn Controller>, f64) = match method {
+                "neurohjr" => (
+                    Box::new(NeuroHjrController::new(
+                        w.clone(),
+                        NeuroHjrSettings::default(),
+                        Default::default(),
+                    )),
+                    consts.1,
+                ),
+                _ => (
+                    Box::new(HjrController::new(
+                        HjrControllerSettings {
+                            method: cfg.hjr_method,
+                            ..Default::default()
+                        },
+                        Default::default(),
+                    )),
+                    consts.0,
+                ),
+            };
+            let rc = RolloutConfig {
+                sensor_range: rho,
+                latency: latency(cfg.latency, per_unit),
+                ..Default::default()
+            };
+            let rec = rollout(s, start, Some(&sensed), ctrl.as_mut(), &rc);
+            out.push(RunRow {
+                scenario: name.to_string(),
+                method: method.to_string(),
+                run: k,
+                sensor_radius: rho,
+                start,
+                metrics: rec.metrics,
+            });
+        }
+        out
+    });
+    rows.into_iter().flatten().collect()
+}
+
+/// V_nn against V_true and the network's control against the grid-optimal control.
+pub fn accuracy(name: &str, s: &Scenario, w: &PinnWeights, nodes: usize, clip: f64) -> AccuracyRow {
+    let grid = hjr::Grid::new(s.world, nodes);
+    let (mut sum, mut max, mut inter, mut union) = (0.0, 0.0f64, 0usize, 0usize);
+    let t = hjr::solve(s, &SolveSettings::new(Method::Sweep, nodes)).ok();
+    let policy = t.map(|value| HjrPolicy {
+        value,
+        settings: PolicySettings::default(),
+    });
+    let (mut ang, mut n_ang) = (0.0, 0usize);
+    let rd = s.unsafe_radius();
+    let dynamics = crate::dynamics::BoxDynamics::default();
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let p = grid.node(i, j);
+            let (u, v) = w.eval(p);
+            let vt = crate::pinn::v_true(p, s, clip);
+            let e = (v - vt).abs();
+            sum += e;
+            max = max.max(e);
+            let (a, b) = (v >= 0.0, vt >= 0.0);
+            inter += usize::from(a && b);
+            union += usize::from(a || b);
+            if let Some(pol) = &policy
+                && unsafe_distance(p, &s.obstacles, rd) > 0.0
+                && crate::dynamics::goal_distance(p, s) > 0.0
+                && let Some(us) = pol.control(p, &s.obstacles, rd, &dynamics)
+            {
+                let (nu, ns) = (u[0].hypot(u[1]), us[0].hypot(us[1]));
+                if nu > 1e-9 && ns > 1e-9 {
+                    let c = ((u[0] * us[0] + u[1] * us[1]) / (nu * ns)).clamp(-1.0, 1.0);
+                    ang += c.acos().to_degrees();
+                    n_ang += 1;
+                }
+            }
+        }
+    }
+    AccuracyRow {
+        scenario: name.to_string(),
+        mae: sum / grid.len() as f64,
+        max_error: max,
+        safe_iou: if union > 0 {
+            inter as f64 / union as f64
+        } else {
+            1.0
+        },
+        control_angle_deg: if n_ang > 0 {
+            ang / n_ang as f64
+        } else {
+            f64::NAN
+        },
+    }
+}
+
+/// Rolls out NeuroHJR from `k` uniform safe starts and bounds the violation rate.
+pub fn verify(name: &str, s: &Scenario, w: &PinnWeights, cfg: &ReproduceConfig) -> VerifyRow {
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ salt(name) ^ 0xabcd);
+    let rd = s.unsafe_radius();
+    let mut starts = Vec::with_capacity(cfg.verify_k);
+    while starts.len() < cfg.verify_k {
+        let p = [
+            rng.random::<f64>() * s.world[0],
+            rng.random::<f64>() * s.world[1],
+        ];
+        if unsafe_distance(p, &s.obstacles, rd) >= 0.0 && crate::dynamics::goal_distance(p, s) > 0.0
+        {
+            starts.push(p);
+        }
+    }
+    let results = par_map(&starts, |p| {
+        let mut c =
+            NeuroHjrController::new(w.clone(), NeuroHjrSettings::default(), Default::default());
+        let rc = RolloutConfig {
+            sensor_range: cfg.sensor_radius,
+            ..Default::default()
+        };
+        let m = rollout(s, *p, None, &mut c, &rc).metrics;
+        (m.violated, m.reached)
+    });
+    let violations = results.iter().filter(|r| r.0).count();
+    VerifyRow {
+        scenario: name.to_string(),
+        k: cfg.verify_k,
+        violations,
+        reached: results.iter().filter(|r| r.1).count(),
+        upper_bound: clopper_pearson_upper(violations, cfg.verify_k, cfg.beta),
+        beta: cfg.beta,
+    }
+}
+
+/// Runs the whole evaluation.
+pub fn reproduce(
+    cfg: &ReproduceConfig,
+    models: &mut ModelSource<'_>,
+    progress: &mut Progress<'_>,
+) -> Result<Report, String> {
+    if cfg.runs == 0 || cfg.runs > 100_000 {
+        return Err(format!("runs must be in 1..=100000, got {}", cfg.runs));
+    }
+    let train = TrainConfig::preset(cfg.preset);
+    let names = crate::scenario::BUILTIN_NAMES;
+    let mut weights = Vec::new();
+    let mut training = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        progress(&format!("network for {name}"), i as f64 / 10.0);
+        let s = Scenario::builtin(name).map_err(|e| e.to_string())?;
+        let (w, seconds, cached) = models(&s, &train)?;
+        training.push(TrainRow {
+            scenario: name.to_string(),
+            seconds,
+            epochs: w.epochs,
+            cached,
+        });
+        weights.push((name.to_string(), s, w));
+    }
+    let consts = calibrate(&weights[0].2);
+    let mut runs = Vec::new();
+    for (i, (name, s, w)) in weights.iter().enumerate() {
+        progress(&format!("Monte Carlo {name}"), 0.3 + 0.1 * i as f64);
+        runs.extend(monte_carlo(name, s, w, cfg, cfg.sensor_radius, consts));
+    }
+    if let Some((name, s, w)) = weights.iter().find(|(n, _, _)| *n == cfg.ablation_scenario) {
+        for (i, rho) in cfg.ablation_radii.iter().enumerate() {
+            if (*rho - cfg.sensor_radius).abs() < 1e-12 {
+                continue;
+            }
+            progress(&format!("sensor radius {rho} m"), 0.6 + 0.05 * i as f64);
+            runs.extend(monte_carlo(name, s, w, cfg, *rho, consts));
+        }
+    }
+    let mut accuracy_rows = Vec::new();
+    let mut verification = Vec::new();
+    for (i, (name, s, w)) in weights.iter().enumerate() {
+        progress(
+            &format!("accuracy and verification {name}"),
+            0.8 + 0.06 * i as f64,
+        );
+        accuracy_rows.push(accuracy(
+            name,
+            s,
+            w,
+            cfg.accuracy_nodes,
+            train.sampling.value_clip,
+        ));
+        verification.push(verify(name, s, w, cfg));
+    }
+    progress("done", 1.0);
+    Ok(Report {
+        config: cfg.clone(),
+        grid_s_per_unit: consts.0,
+        nn_s_per_eval: consts.1,
+        runs,
+        accuracy: accuracy_rows,
+        verification,
+        training,
+        networks: weights,
+    })
+}

@@ -1,0 +1,255 @@
+//! PNG figures like the paper's: trajectories of both methods, the sensor-radius comparison, and
+//! V heatmaps (network and target) with their zero level sets. Native only.
+
+use crate::pinn::{NeuroHjrController, NeuroHjrSettings, PinnWeights};
+use crate::scenario::{Point, Scenario};
+use crate::sim::{HjrController, HjrControllerSettings, Mode, RolloutConfig, TraceStep, rollout};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Registers the embedded font once (plotters draws no text without one).
+fn font() -> Result<(), String> {
+    static ONCE: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    ONCE.get_or_init(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            epaint_default_fonts::UBUNTU_LIGHT,
+        )
+        .map_err(|_| "cannot load the embedded font".to_string())
+    })
+    .clone()
+}
+
+fn circle(c: Point, r: f64) -> Vec<(f64, f64)> {
+    (0..=64)
+        .map(|k| {
+            let a = k as f64 / 64.0 * std::f64::consts::TAU;
+            (c[0] + r * a.cos(), c[1] + r * a.sin())
+        })
+        .collect()
+}
+
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn world<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    s: &Scenario,
+    title: &str,
+) -> Result<Chart<'a, 'b>, String> {
+    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(36)
+        .build_cartesian_2d(0.0..s.world[0], 0.0..s.world[1])
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(e)?;
+    Ok(chart)
+}
+
+fn obstacles(chart: &mut Chart<'_, '_>, s: &Scenario) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+    for o in &s.obstacles {
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle(*o, s.unsafe_radius()),
+                RGBColor(255, 200, 200).filled(),
+            )))
+            .map_err(e)?;
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle(*o, s.obstacle_radius),
+                RGBColor(90, 90, 90).filled(),
+            )))
+            .map_err(e)?;
+    }
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            circle(s.goal, s.goal_radius.max(0.4)),
+            GREEN.filled(),
+        )))
+        .map_err(e)?;
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            circle(s.start, 0.4),
+            BLUE.filled(),
+        )))
+        .map_err(e)?;
+    Ok(())
+}
+
+fn path(
+    chart: &mut Chart<'_, '_>,
+    trace: &[TraceStep],
+    color: RGBColor,
+    label: &str,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+    chart
+        .draw_series(LineSeries::new(
+            trace.iter().map(|t| (t.p[0], t.p[1])),
+            color.stroke_width(2),
+        ))
+        .map_err(e)?
+        .label(label.to_string())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+    // Steps under the network's control, marked.
+    chart
+        .draw_series(
+            trace
+                .iter()
+                .filter(|t| t.mode == Mode::Neural)
+                .step_by(3)
+                .map(|t| Circle::new((t.p[0], t.p[1]), 2, RGBColor(200, 0, 160).filled())),
+        )
+        .map_err(e)?;
+    Ok(())
+}
+
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
+fn neuro(w: &PinnWeights) -> NeuroHjrController {
+    NeuroHjrController::new(w.clone(), NeuroHjrSettings::default(), Default::default())
+}
+
+/// Writes `trajectories_<name>.png`, `sensor_radius.png` (on the ablation scenario) and
+/// `value_<name>.png`; returns the files written.
+pub fn write_all(
+    dir: &Path,
+    nets: &[(String, Scenario, PinnWeights)],
+    ablation: &str,
+    radii: &[f64],
+    clip: f64,
+) -> Result<Vec<PathBuf>, String> {
+    font()?;
+    let mut files = Vec::new();
+    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+    for (name, s, w) in nets {
+        let file = dir.join(format!("trajectories_{name}.png"));
+        {
+            let area = BitMapBackend::new(&file, (720, 720)).into_drawing_area();
+            area.fill(&WHITE).map_err(e)?;
+            let mut chart = world(&area, s, &format!("{name}: NeuroHJR vs conventional HJR"))?;
+            obstacles(&mut chart, s)?;
+            let cfg = RolloutConfig::default();
+            let nn = rollout(s, s.start, None, &mut neuro(w), &cfg);
+            let mut hjr = HjrController::new(HjrControllerSettings::default(), Default::default());
+            let hj = rollout(s, s.start, None, &mut hjr, &cfg);
+            path(
+                &mut chart,
+                &hj.trace,
+                RGBColor(230, 120, 0),
+                "conventional HJR",
+            )?;
+            path(
+                &mut chart,
+                &nn.trace,
+                RGBColor(20, 80, 220),
+                "NeuroHJR (dots: network)",
+            )?;
+            legend(&mut chart)?;
+            area.present().map_err(e)?;
+        }
+        files.push(file);
+        let file = dir.join(format!("value_{name}.png"));
+        {
+            let area = BitMapBackend::new(&file, (1300, 660)).into_drawing_area();
+            area.fill(&WHITE).map_err(e)?;
+            let halves = area.split_evenly((1, 2));
+            for (k, half) in halves.iter().enumerate() {
+                let title = if k == 0 { "V network" } else { "V true" };
+                let mut chart = world(half, s, &format!("{name}: {title} (red < 0, blue > 0)"))?;
+                let n = 90;
+                let h = [s.world[0] / n as f64, s.world[1] / n as f64];
+                let mut cells = Vec::with_capacity(n * n);
+                for j in 0..n {
+                    for i in 0..n {
+                        let p = [(i as f64 + 0.5) * h[0], (j as f64 + 0.5) * h[1]];
+                        let v = if k == 0 {
+                            w.eval(p).1
+                        } else {
+                            crate::pinn::v_true(p, s, clip)
+                        };
+                        cells.push((i, j, v));
+                    }
+                }
+                chart
+                    .draw_series(cells.iter().map(|&(i, j, v)| {
+                        let t = (v / 5.0).clamp(-1.0, 1.0);
+                        let c = if t < 0.0 {
+                            RGBColor(255, (255.0 * (1.0 + t)) as u8, (255.0 * (1.0 + t)) as u8)
+                        } else {
+                            RGBColor((255.0 * (1.0 - t)) as u8, (255.0 * (1.0 - t)) as u8, 255)
+                        };
+                        let (x0, y0) = (i as f64 * h[0], j as f64 * h[1]);
+                        Rectangle::new([(x0, y0), (x0 + h[0], y0 + h[1])], c.filled())
+                    }))
+                    .map_err(e)?;
+                // The zero level set: cells whose value changes sign against a neighbour.
+                let at = |i: usize, j: usize| cells[j * n + i].2;
+                let mut zero = Vec::new();
+                for j in 0..n - 1 {
+                    for i in 0..n - 1 {
+                        let v = at(i, j);
+                        if (v >= 0.0) != (at(i + 1, j) >= 0.0)
+                            || (v >= 0.0) != (at(i, j + 1) >= 0.0)
+                        {
+                            zero.push(((i as f64 + 1.0) * h[0], (j as f64 + 1.0) * h[1]));
+                        }
+                    }
+                }
+                chart
+                    .draw_series(zero.into_iter().map(|p| Circle::new(p, 1, BLACK.filled())))
+                    .map_err(e)?;
+            }
+            area.present().map_err(e)?;
+        }
+        files.push(file);
+    }
+    if let Some((_, s, w)) = nets.iter().find(|(n, _, _)| n == ablation) {
+        let file = dir.join("sensor_radius.png");
+        {
+            let area = BitMapBackend::new(&file, (720, 720)).into_drawing_area();
+            area.fill(&WHITE).map_err(e)?;
+            let mut chart = world(&area, s, &format!("{ablation}: NeuroHJR by sensor radius"))?;
+            obstacles(&mut chart, s)?;
+            let colors = [
+                RGBColor(220, 40, 40),
+                RGBColor(20, 80, 220),
+                RGBColor(20, 150, 60),
+            ];
+            for (rho, c) in radii.iter().zip(colors.iter().cycle()) {
+                let cfg = RolloutConfig {
+                    sensor_range: *rho,
+                    ..Default::default()
+                };
+                let rec = rollout(s, s.start, None, &mut neuro(w), &cfg);
+                path(&mut chart, &rec.trace, *c, &format!("ρ = {rho} m"))?;
+            }
+            legend(&mut chart)?;
+            area.present().map_err(e)?;
+        }
+        files.push(file);
+    }
+    Ok(files)
+}

@@ -1,0 +1,339 @@
+//! The report's tables as Markdown and CSV, with the paper's figures beside ours.
+
+use super::{Report, RunRow, mean_std};
+
+/// The paper's Table I (travel time, s): (NeuroHJR, conventional HJR) per scenario.
+pub const PAPER_TIME: [(f64, f64); 3] = [(44.9, 59.3), (77.3, 105.4), (54.7, 70.8)];
+/// The paper's Table II (path length, m).
+pub const PAPER_LENGTH: [(f64, f64); 3] = [(57.24, 59.10), (100.48, 104.24), (68.89, 70.28)];
+/// The paper's Table III (NeuroHJR on scenario 2 at sensor radius 3, 5, 7 m): (time s, length m).
+pub const PAPER_SENSOR: [(f64, f64, f64); 3] =
+    [(3.0, 80.6, 103.23), (5.0, 77.3, 100.48), (7.0, 72.2, 95.36)];
+
+/// One table in both forms.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// File stem (`table1`, …).
+    pub name: String,
+    /// Title.
+    pub title: String,
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows of cells.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// Markdown with a title line.
+    pub fn markdown(&self) -> String {
+        let mut s = format!("### {}\n\n| {} |\n|", self.title, self.header.join(" | "));
+        for _ in &self.header {
+            s.push_str("---|");
+        }
+        s.push('\n');
+        for r in &self.rows {
+            s.push_str(&format!("| {} |\n", r.join(" | ")));
+        }
+        s
+    }
+
+    /// CSV (cells quoted where they hold a comma).
+    pub fn csv(&self) -> String {
+        let q = |c: &String| {
+            if c.contains(',') || c.contains('"') {
+                format!("\"{}\"", c.replace('"', "\"\""))
+            } else {
+                c.clone()
+            }
+        };
+        let mut s = self.header.iter().map(q).collect::<Vec<_>>().join(",");
+        s.push('\n');
+        for r in &self.rows {
+            s.push_str(&r.iter().map(q).collect::<Vec<_>>().join(","));
+            s.push('\n');
+        }
+        s
+    }
+}
+
+/// All tables of a report.
+pub type Tables = Vec<Table>;
+
+fn select<'a>(r: &'a Report, scen: &str, method: &str, rho: f64) -> Vec<&'a RunRow> {
+    r.runs
+        .iter()
+        .filter(|x| {
+            x.scenario == scen && x.method == method && (x.sensor_radius - rho).abs() < 1e-9
+        })
+        .collect()
+}
+
+fn stat(rows: &[&RunRow], f: impl Fn(&RunRow) -> f64) -> Option<(f64, f64)> {
+    let xs: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.metrics.reached)
+        .map(|r| f(r))
+        .collect();
+    mean_std(&xs)
+}
+
+fn pm(x: Option<(f64, f64)>, digits: usize) -> String {
+    x.map_or("–".into(), |(m, s)| {
+        format!("{m:.digits$} ± {s:.digits$}")
+    })
+}
+
+fn pct(a: Option<(f64, f64)>, b: Option<(f64, f64)>) -> String {
+    match (a, b) {
+        (Some((nn, _)), Some((hj, _))) if hj > 0.0 => format!("{:.1}", (hj - nn) / hj * 100.0),
+        _ => "–".into(),
+    }
+}
+
+fn reached(rows: &[&RunRow]) -> String {
+    format!(
+        "{}/{}",
+        rows.iter().filter(|r| r.metrics.reached).count(),
+        rows.len()
+    )
+}
+
+/// Builds Tables I–III, safety, accuracy, verification and training from a report.
+pub fn tables(r: &Report) -> Tables {
+    let rho = r.config.sensor_radius;
+    let names = crate::scenario::BUILTIN_NAMES;
+    let mut out = Vec::new();
+    for (name, title, f, paper, unit, digits) in [
+        (
+            "table1",
+            "Table I: travel time (s), mean ± std over reached runs",
+            (|m: &RunRow| m.metrics.time_s) as fn(&RunRow) -> f64,
+            PAPER_TIME,
+            "reduction %",
+            1usize,
+        ),
+        (
+            "table2",
+            "Table II: path length (m), mean ± std over reached runs",
+            |m: &RunRow| m.metrics.path_length_m,
+            PAPER_LENGTH,
+            "efficiency %",
+            2,
+        ),
+    ] {
+        let mut rows = Vec::new();
+        let (mut nn_means, mut hj_means) = (Vec::new(), Vec::new());
+        for (i, scen) in names.iter().enumerate() {
+            let nn = select(r, scen, "neurohjr", rho);
+            let hj = select(r, scen, "hjr", rho);
+            let (a, b) = (stat(&nn, f), stat(&hj, f));
+            if let Some((m, _)) = a {
+                nn_means.push(m);
+            }
+            if let Some((m, _)) = b {
+                hj_means.push(m);
+            }
+            rows.push(vec![
+                format!("Scenario {}", i + 1),
+                pm(a, digits),
+                pm(b, digits),
+                pct(a, b),
+                reached(&nn),
+                reached(&hj),
+                format!("{:.digits$}", paper[i].0),
+                format!("{:.digits$}", paper[i].1),
+                format!("{:.1}", (paper[i].1 - paper[i].0) / paper[i].1 * 100.0),
+            ]);
+        }
+        let avg = |v: &Vec<f64>| (v.len() == names.len()).then(|| mean_std(v)).flatten();
+        let (pa, pb) = (
+            paper.iter().map(|p| p.0).sum::<f64>() / 3.0,
+            paper.iter().map(|p| p.1).sum::<f64>() / 3.0,
+        );
+        rows.push(vec![
+            "Average".into(),
+            pm(avg(&nn_means), digits),
+            pm(avg(&hj_means), digits),
+            pct(avg(&nn_means), avg(&hj_means)),
+            "".into(),
+            "".into(),
+            format!("{pa:.digits$}"),
+            format!("{pb:.digits$}"),
+            format!("{:.1}", (pb - pa) / pb * 100.0),
+        ]);
+        out.push(Table {
+            name: name.into(),
+            title: title.into(),
+            header: vec![
+                "scenario".into(),
+                "NeuroHJR (ours)".into(),
+                "conventional HJR (ours)".into(),
+                format!("{unit} (ours)"),
+                "NeuroHJR reached".into(),
+                "HJR reached".into(),
+                "NeuroHJR (paper)".into(),
+                "HJR (paper)".into(),
+                format!("{unit} (paper)"),
+            ],
+            rows,
+        });
+    }
+    let abl = &r.config.ablation_scenario;
+    let mut rows = Vec::new();
+    for (rho_a, pt, pl) in PAPER_SENSOR {
+        let nn = select(r, abl, "neurohjr", rho_a);
+        let hj = select(r, abl, "hjr", rho_a);
+        rows.push(vec![
+            format!("{rho_a:.0}"),
+            pm(stat(&nn, |m| m.metrics.time_s), 1),
+            pm(stat(&nn, |m| m.metrics.path_length_m), 2),
+            reached(&nn),
+            pm(stat(&hj, |m| m.metrics.time_s), 1),
+            pm(stat(&hj, |m| m.metrics.path_length_m), 2),
+            reached(&hj),
+            format!("{pt:.1}"),
+            format!("{pl:.2}"),
+        ]);
+    }
+    out.push(Table {
+        name: "table3".into(),
+        title: format!("Table III: sensor radius on {abl}"),
+        header: [
+            "sensor radius (m)",
+            "NeuroHJR time s (ours)",
+            "NeuroHJR length m (ours)",
+            "NeuroHJR reached",
+            "HJR time s (ours)",
+            "HJR length m (ours)",
+            "HJR reached",
+            "NeuroHJR time s (paper)",
+            "NeuroHJR length m (paper)",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    });
+    let mut rows = Vec::new();
+    for scen in names {
+        for method in ["neurohjr", "hjr"] {
+            let x = select(r, scen, method, rho);
+            let count = |f: fn(&RunRow) -> bool| x.iter().filter(|r| f(r)).count().to_string();
+            let minc = x
+                .iter()
+                .map(|r| r.metrics.min_clearance_m)
+                .fold(f64::INFINITY, f64::min);
+            let compute = mean_std(&x.iter().map(|r| r.metrics.compute_s).collect::<Vec<_>>());
+            let hold = mean_std(&x.iter().map(|r| r.metrics.hold_s).collect::<Vec<_>>());
+            rows.push(vec![
+                scen.to_string(),
+                method.to_string(),
+                x.len().to_string(),
+                count(|r| r.metrics.reached),
+                count(|r| r.metrics.collided),
+                count(|r| r.metrics.violated),
+                count(|r| r.metrics.reason == Some(crate::sim::Reason::Timeout)),
+                format!("{minc:.3}"),
+                compute.map_or("–".into(), |(m, _)| format!("{m:.4}")),
+                hold.map_or("–".into(), |(m, _)| format!("{m:.3}")),
+            ]);
+        }
+    }
+    out.push(Table {
+        name: "safety".into(),
+        title: format!("Safety and compute at sensor radius {rho} m"),
+        header: [
+            "scenario",
+            "method",
+            "runs",
+            "reached",
+            "collisions",
+            "unsafe-disc violations",
+            "timeouts",
+            "min clearance m",
+            "mean compute s",
+            "mean hold s",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    });
+    out.push(Table {
+        name: "accuracy".into(),
+        title: format!(
+            "Value accuracy on the {}-node grid",
+            r.config.accuracy_nodes
+        ),
+        header: [
+            "scenario",
+            "MAE of V_nn − V_true",
+            "max error",
+            "safe-set IoU",
+            "control angle error (deg)",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: r
+            .accuracy
+            .iter()
+            .map(|a| {
+                vec![
+                    a.scenario.clone(),
+                    format!("{:.3}", a.mae),
+                    format!("{:.3}", a.max_error),
+                    format!("{:.3}", a.safe_iou),
+                    format!("{:.1}", a.control_angle_deg),
+                ]
+            })
+            .collect(),
+    });
+    out.push(Table {
+        name: "verification".into(),
+        title: "Verification: NeuroHJR from uniform safe starts".into(),
+        header: [
+            "scenario",
+            "K",
+            "violations",
+            "reached",
+            "violation rate",
+            "upper bound (Clopper-Pearson)",
+            "confidence",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: r
+            .verification
+            .iter()
+            .map(|v| {
+                vec![
+                    v.scenario.clone(),
+                    v.k.to_string(),
+                    v.violations.to_string(),
+                    v.reached.to_string(),
+                    format!("{:.4}", v.violations as f64 / v.k.max(1) as f64),
+                    format!("{:.4}", v.upper_bound),
+                    format!("{}", 1.0 - v.beta),
+                ]
+            })
+            .collect(),
+    });
+    out.push(Table {
+        name: "training".into(),
+        title: "Offline compute: training".into(),
+        header: ["scenario", "epochs", "seconds", "from cache"]
+            .map(String::from)
+            .to_vec(),
+        rows: r
+            .training
+            .iter()
+            .map(|t| {
+                vec![
+                    t.scenario.clone(),
+                    t.epochs.to_string(),
+                    format!("{:.1}", t.seconds),
+                    t.cached.to_string(),
+                ]
+            })
+            .collect(),
+    });
+    out
+}

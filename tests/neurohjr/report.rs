@@ -1,0 +1,178 @@
+//! The evaluation: statistics, and `reproduce --quick` end to end.
+
+use neurohjr::report::*;
+
+#[test]
+fn clopper_pearson_matches_known_values() {
+    // k = 0: 1 − β^(1/n).
+    let u = clopper_pearson_upper(0, 1000, 1e-3);
+    assert!((u - (1.0 - 1e-3f64.powf(1.0 / 1000.0))).abs() < 1e-12);
+    assert!((u - 0.006884).abs() < 1e-5, "{u}");
+    // k = 5 of 100 at 95 %: the exact one-sided upper bound, 0.10225 (Python, exact binomial
+    // sums and bisection).
+    let u = clopper_pearson_upper(5, 100, 0.05);
+    assert!((u - 0.10225).abs() < 5e-5, "{u}");
+    // The bound is where the binomial tail equals β.
+    assert!((binomial_cdf(5, 100, u) - 0.05).abs() < 1e-6);
+    assert_eq!(clopper_pearson_upper(10, 10, 0.01), 1.0);
+    let (m, s) = mean_std(&[1.0, 2.0, 3.0]).unwrap();
+    assert!((m - 2.0).abs() < 1e-12 && (s - 1.0).abs() < 1e-12);
+    assert!(mean_std(&[]).is_none());
+}
+
+#[test]
+fn perturbations_are_seeded_and_small() {
+    let s = neurohjr::Scenario::builtin("scenario-1").unwrap();
+    let cfg = ReproduceConfig::default();
+    let (a, sa) = perturbation(&s, &cfg, 1, 3);
+    let (b, sb) = perturbation(&s, &cfg, 1, 3);
+    assert_eq!(a, b);
+    assert_eq!(sa, sb);
+    assert!((a[0] - 1.0).abs() <= 0.5 && (a[1] - 1.0).abs() <= 0.5);
+    let (c, _) = perturbation(&s, &cfg, 1, 4);
+    assert_ne!(a, c);
+    for (o, p) in s.obstacles.iter().zip(&sa) {
+        assert!(neurohjr::scenario::dist(*o, *p) < 0.5);
+    }
+}
+
+fn parse_csv(text: &str) -> Vec<Vec<String>> {
+    text.lines()
+        .map(|l| {
+            let mut cells = Vec::new();
+            let (mut cur, mut quoted) = (String::new(), false);
+            for ch in l.chars() {
+                match ch {
+                    '"' => quoted = !quoted,
+                    ',' if !quoted => cells.push(std::mem::take(&mut cur)),
+                    c => cur.push(c),
+                }
+            }
+            cells.push(cur);
+            cells
+        })
+        .collect()
+}
+
+#[test]
+fn reproduce_quick_writes_complete_consistent_tables() {
+    let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-{}", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_neurohjr"))
+        .args(["reproduce", "--quick", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = String::from_utf8_lossy(&out.stdout);
+    for title in [
+        "Table I",
+        "Table II",
+        "Table III",
+        "Safety",
+        "Value accuracy",
+        "Verification",
+    ] {
+        assert!(md.contains(title), "missing {title}");
+    }
+    let report: Report =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    // 3 scenarios × 5 runs × 2 methods, plus 2 extra sensor radii × 5 × 2 on scenario-2.
+    assert_eq!(report.runs.len(), 3 * 5 * 2 + 2 * 5 * 2);
+    for r in &report.runs {
+        let m = &r.metrics;
+        assert!(m.time_s.is_finite() && m.path_length_m.is_finite() && m.compute_s.is_finite());
+        assert!(!m.collided || m.violated, "a collision is a violation");
+        assert_eq!(m.reached, m.reason.is_none());
+    }
+    // The safety table's counts agree with the per-run records.
+    let safety = parse_csv(&std::fs::read_to_string(dir.join("safety.csv")).unwrap());
+    assert_eq!(safety.len(), 1 + 6);
+    for row in &safety[1..] {
+        let runs: Vec<_> = report
+            .runs
+            .iter()
+            .filter(|r| r.scenario == row[0] && r.method == row[1] && r.sensor_radius == 5.0)
+            .collect();
+        assert_eq!(row[2], runs.len().to_string());
+        assert_eq!(
+            row[3],
+            runs.iter()
+                .filter(|r| r.metrics.reached)
+                .count()
+                .to_string()
+        );
+        assert_eq!(
+            row[4],
+            runs.iter()
+                .filter(|r| r.metrics.collided)
+                .count()
+                .to_string()
+        );
+        assert_eq!(
+            row[5],
+            runs.iter()
+                .filter(|r| r.metrics.violated)
+                .count()
+                .to_string()
+        );
+    }
+    for name in [
+        "table1",
+        "table2",
+        "table3",
+        "accuracy",
+        "verification",
+        "training",
+    ] {
+        let t = parse_csv(&std::fs::read_to_string(dir.join(format!("{name}.csv"))).unwrap());
+        assert!(t.len() >= 4, "{name}: {} rows", t.len());
+        assert!(t.iter().all(|r| r.len() == t[0].len()), "{name}: ragged");
+    }
+    // Numbers in the accuracy and verification tables parse and are finite.
+    let acc = parse_csv(&std::fs::read_to_string(dir.join("accuracy.csv")).unwrap());
+    for row in &acc[1..] {
+        for c in &row[1..] {
+            assert!(c.parse::<f64>().unwrap().is_finite(), "{c}");
+        }
+    }
+    for v in &report.verification {
+        assert_eq!(v.k, 200);
+        assert!(v.upper_bound >= v.violations as f64 / v.k as f64);
+    }
+    // The figures exist and are real PNG images (signature, IHDR size), not empty files.
+    let mut pngs = vec!["sensor_radius.png".to_string()];
+    for n in neurohjr::scenario::BUILTIN_NAMES {
+        pngs.push(format!("trajectories_{n}.png"));
+        pngs.push(format!("value_{n}.png"));
+    }
+    for f in pngs {
+        let bytes = std::fs::read(dir.join(&f)).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{f}");
+        let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+        let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+        assert!(w >= 600 && h >= 600, "{f}: {w}×{h}");
+        assert!(bytes.len() > 20_000, "{f}: {} bytes", bytes.len());
+    }
+    // A second run takes the networks from the cache.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_neurohjr"))
+        .args([
+            "reproduce",
+            "--quick",
+            "--runs",
+            "1",
+            "--verify",
+            "10",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let report: Report =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    assert!(report.training.iter().all(|t| t.cached));
+}

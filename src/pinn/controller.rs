@@ -83,9 +83,10 @@ impl NeuroHjrController {
         }
     }
 
-    /// The learned-value safety filter: within `filter_band` of the learned boundary V = 0, a
-    /// command into lower V (u·∇V < 0) is replaced by the tangent of the level set, the same way
-    /// round for the whole avoidance; below half the band it is pushed out along ∇V.
+    /// The learned-value safety filter: within `filter_band` of the learned boundary V = 0, the
+    /// component of a command into lower V (u·∇V < 0) is removed (where that leaves little, the
+    /// tangent, the same way round for the whole contact); below half the band the command is
+    /// pushed out along ∇V.
     fn filter(
         &mut self,
         u: [f64; 2],
@@ -97,25 +98,30 @@ impl NeuroHjrController {
         let band = self.settings.filter_band;
         let gn = (g[0] * g[0] + g[1] * g[1]).sqrt();
         if band <= 0.0 || v >= band || gn < 1e-9 {
+            // Out of contact: the next contact chooses its side afresh.
+            self.side = None;
             return u;
         }
         let n = [g[0] / gn, g[1] / gn];
         let inward = u[0] * n[0] + u[1] * n[1];
         let mut w = u;
         if inward < 0.0 {
-            // Slide along the level set, always the same way round during one avoidance (the
-            // side that first pointed to the goal): without this commitment the command can
-            // flip between two steps and the vehicle stalls.
-            let t = [-n[1], n[0]];
-            let side = *self.side.get_or_insert_with(|| {
-                let r = [goal[0] - p[0], goal[1] - p[1]];
-                if t[0] * r[0] + t[1] * r[1] >= 0.0 {
-                    1.0
-                } else {
-                    -1.0
-                }
-            });
-            w = [side * t[0], side * t[1]];
+            // Remove the component into lower V: slide along the level set.
+            w = [u[0] - inward * n[0], u[1] - inward * n[1]];
+            if w[0].hypot(w[1]) < 0.3 * u[0].hypot(u[1]) {
+                // Nearly head-on: take the tangent, the same way round for this contact (the
+                // side that first pointed to the goal), or the command flips between steps.
+                let t = [-n[1], n[0]];
+                let side = *self.side.get_or_insert_with(|| {
+                    let r = [goal[0] - p[0], goal[1] - p[1]];
+                    if t[0] * r[0] + t[1] * r[1] >= 0.0 {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                });
+                w = [side * t[0], side * t[1]];
+            }
         }
         if v < 0.5 * band {
             let k = (0.5 * band - v) / (0.5 * band);

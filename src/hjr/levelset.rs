@@ -197,11 +197,12 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             let p = g.node(i, j);
             let k = f.pidx(i, j);
             let l = unsafe_distance(p, &s.obstacles, rd);
-            // Inside an unsafe disc the clamp is at least a barrier of two cells: a node just
-            // inside the edge has −l ≈ 0, and a barrier that low lets the non-monotone WENO/RK
-            // update carry the front across thin walls (touching or overlapping discs). Which
-            // nodes are unsafe is unchanged, and upwinding never reads the higher side.
-            obst[k] = if l < 0.0 { (-l).max(barrier) } else { -l };
+            // Inside an unsafe disc the clamp is at least a fifth of a cell: a node just inside
+            // the edge has −l ≈ 0, and a barrier that low lets the non-monotone WENO/RK update
+            // carry the front across thin walls. Higher barriers distort the value beside every
+            // obstacle (measured against the 361-node sweep: mean |ΔT| 0.09 s at two cells,
+            // 0.05 s at a fifth, like hj_reachability's 0.047 s).
+            obst[k] = if l < 0.0 { (-l).max(0.1 * barrier) } else { -l };
             // The implicit target function: the Chebyshev distance to the goal disc outside it
             // (the natural one for box control, |∇φ₀|₁ = 1), the Euclidean depth inside.
             let g = goal_distance(p, s);

@@ -93,9 +93,9 @@ fn compare(s: &Scenario, nodes: usize, flux: hjr::Flux) -> (f64, f64, usize, f64
 
 #[test]
 fn methods_agree_with_obstacles() {
-    // Measured at 181 nodes on the built-ins (Lax-Friedrichs): mean |ΔT| 0.08–0.14 s, max 0.7–1.6 s
-    // (at nodes beside 1 m gaps, which the level set resolves with a few cells), start 0.3–1.3 s,
-    // at most 10 nodes finite in one and infinite in the other (rims of obstacles at the edge).
+    // Measured at 181 nodes on the built-ins: mean |ΔT| 0.05–0.07 s, max 0.37–1.9 s (at single
+    // nodes beside narrow gaps, which the level set resolves with a few cells), start 0.03–0.14 s,
+    // at most 6 nodes finite in one and infinite in the other (rims of obstacles at the edge).
     for name in neurohjr::scenario::BUILTIN_NAMES {
         let s = Scenario::builtin(name).unwrap();
         for flux in [hjr::Flux::LaxFriedrichs, hjr::Flux::Godunov] {
@@ -103,9 +103,9 @@ fn methods_agree_with_obstacles() {
             println!(
                 "{name} 181 {flux:?}: |sweep − levelset| max {max:.3} s, mean {mean:.3} s, start {start:.3} s, {mismatch} finite/inf mismatches"
             );
-            assert!(mean < 0.2, "{name}: mean {mean}");
+            assert!(mean < 0.1, "{name}: mean {mean}");
             assert!(max < 2.0, "{name}: max {max}");
-            assert!(start < 1.5, "{name}: start {start}");
+            assert!(start < 0.5, "{name}: start {start}");
             assert!(mismatch <= 15, "{name}: {mismatch}");
         }
         let (max, mean, _, start) = compare(&s, 91, hjr::Flux::LaxFriedrichs);

@@ -210,16 +210,6 @@ fn train_with_progress(s: &Scenario, cfg: TrainConfig) -> Result<PinnWeights, St
     t.weights().map_err(|e| e.to_string())
 }
 
-/// FNV-1a of a string, as hex.
-fn fnv(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
-
 /// The `reproduce` command: trains (or loads cached) networks, runs everything, writes tables.
 fn reproduce_cmd(
     runs: Option<usize>,
@@ -256,7 +246,7 @@ fn reproduce_cmd(
         let key = format!(
             "{}-{}",
             s.content_hash(),
-            fnv(&serde_json::to_string(tc).map_err(|e| e.to_string())?)
+            neurohjr::scenario::fnv1a_hex(&serde_json::to_string(tc).map_err(|e| e.to_string())?)
         );
         let path = models_dir.join(format!("{key}.json"));
         if let Ok(text) = std::fs::read_to_string(&path)

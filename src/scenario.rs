@@ -279,14 +279,18 @@ impl Scenario {
 
     /// A short stable hash of the scenario's content (FNV-1a over its JSON), for caches and models.
     pub fn content_hash(&self) -> String {
-        let json = serde_json::to_string(self).unwrap_or_default();
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in json.bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        fnv1a_hex(&serde_json::to_string(self).unwrap_or_default())
     }
+}
+
+/// FNV-1a (64 bit) of a string, as 16 hex digits: a short, stable, platform-independent key.
+pub fn fnv1a_hex(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
 }
 
 /// Draws `n` obstacle centres for scenario `s` whose unsafe discs cover neither the start nor the

@@ -11,7 +11,7 @@ mod weights;
 pub use controller::{ControlSource, NeuroHjrController, NeuroHjrSettings};
 pub use loss::{LossComponents, LossWeights, losses, v_true};
 pub use model::{Forward, PinnModel};
-pub use sampling::{Samples, SamplingConfig, sample};
+pub use sampling::{Samples, SamplingConfig, normal, sample};
 pub use train::{Preset, StepReport, TrainConfig, Trainer};
 pub use weights::{Layer, PinnWeights};
 

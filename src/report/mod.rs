@@ -236,18 +236,13 @@ pub fn perturbation(
             break;
         }
     }
-    let mut normal = || {
-        let u1: f64 = rng.random::<f64>().max(1e-300);
-        let u2: f64 = rng.random();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    };
     let sensed = s
         .obstacles
         .iter()
         .map(|o| {
             [
-                o[0] + cfg.sensor_sigma * normal(),
-                o[1] + cfg.sensor_sigma * normal(),
+                o[0] + cfg.sensor_sigma * crate::pinn::normal(&mut rng),
+                o[1] + cfg.sensor_sigma * crate::pinn::normal(&mut rng),
             ]
         })
         .collect();

@@ -166,19 +166,7 @@ fn value_decreases_along_the_optimal_path() {
 
 #[test]
 fn ringed_goal_is_unreachable() {
-    // Twelve discs of radius 3 on a circle of radius 6 around the goal touch one another.
-    let goal = [25.0, 25.0];
-    let obstacles: Vec<[f64; 2]> = (0..12)
-        .map(|k| {
-            let a = k as f64 / 12.0 * std::f64::consts::TAU;
-            [goal[0] + 6.0 * a.cos(), goal[1] + 6.0 * a.sin()]
-        })
-        .collect();
-    let s = Scenario {
-        goal,
-        obstacles,
-        ..Scenario::default()
-    };
+    let s = crate::ringed_goal();
     s.validate().unwrap();
     for m in [Method::Sweep, Method::Levelset] {
         let v = solve(&s, m, 181);

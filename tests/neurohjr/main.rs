@@ -7,3 +7,20 @@ mod pinn;
 mod report;
 mod scenario;
 mod sim;
+
+/// Twelve unsafe discs (radius 3) on a circle of radius 6 around the goal (25, 25): they overlap,
+/// so the goal is unreachable from outside the ring.
+pub fn ringed_goal() -> neurohjr::Scenario {
+    let goal = [25.0, 25.0];
+    let obstacles: Vec<[f64; 2]> = (0..12)
+        .map(|k| {
+            let a = k as f64 / 12.0 * std::f64::consts::TAU;
+            [goal[0] + 6.0 * a.cos(), goal[1] + 6.0 * a.sin()]
+        })
+        .collect();
+    neurohjr::Scenario {
+        goal,
+        obstacles,
+        ..neurohjr::Scenario::default()
+    }
+}

@@ -84,18 +84,7 @@ fn hjr_controller_reaches_every_builtin_safely() {
 
 #[test]
 fn unreachable_goal_ends_the_run_with_a_reason() {
-    let goal = [25.0, 25.0];
-    let obstacles: Vec<[f64; 2]> = (0..12)
-        .map(|k| {
-            let a = k as f64 / 12.0 * std::f64::consts::TAU;
-            [goal[0] + 6.0 * a.cos(), goal[1] + 6.0 * a.sin()]
-        })
-        .collect();
-    let s = Scenario {
-        goal,
-        obstacles,
-        ..Scenario::default()
-    };
+    let s = crate::ringed_goal();
     let mut c = HjrController::new(
         HjrControllerSettings {
             method: Method::Sweep,

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs every check and test: fmt, clippy, the native test suite (release), and the wasm32 check
-# of the core library. Installs the wasm32 target when it is missing.
+# Runs every check and test: fmt, clippy (-D warnings), the native test suite (release), then
+# the web build (Trunk, wasm32) and the browser test in headless Chromium. Installs what the
+# web steps need when missing (scripts/web-tools.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
@@ -12,6 +13,6 @@ echo "== cargo clippy --all-targets -- -D warnings"
 cargo clippy --all-targets -- -D warnings
 echo "== cargo test --release"
 cargo test --release
-echo "== cargo check --lib --target wasm32-unknown-unknown"
-cargo check --lib --target wasm32-unknown-unknown
+echo "== web build and browser test"
+bash scripts/browser-test.sh
 echo "== all checks passed"

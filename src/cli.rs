@@ -455,12 +455,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                 return Err(format!("--nodes must be in 2..=4001, got {nodes}"));
             }
             let grid = hjr::Grid::new(w.config.world, nodes);
-            let mut values = Vec::with_capacity(grid.len());
-            for j in 0..grid.ny {
-                for i in 0..grid.nx {
-                    values.push(w.eval(grid.node(i, j)).1);
-                }
-            }
+            let (values, _) = w.field(&grid);
             let v = hjr::ValueGrid {
                 grid,
                 values,

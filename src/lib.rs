@@ -10,3 +10,7 @@ pub use scenario::{Point, Scenario, ScenarioError};
 pub mod bench;
 pub mod pinn;
 pub mod report;
+pub mod share;
+
+#[cfg(feature = "app")]
+pub mod app;

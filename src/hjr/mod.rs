@@ -314,6 +314,55 @@ impl ValueGrid {
         Some(g)
     }
 
+    /// The level set {value = `level`} as line segments, by marching squares with linear
+    /// interpolation along cell edges (cells with a non-finite corner are skipped; a saddle cell
+    /// is split by its centre value).
+    pub fn contour(&self, level: f64) -> Vec<[Point; 2]> {
+        let g = &self.grid;
+        let mut out = Vec::new();
+        for j in 0..g.ny.saturating_sub(1) {
+            for i in 0..g.nx.saturating_sub(1) {
+                // Corners counter-clockwise from (i, j).
+                let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+                let v = c.map(|(a, b)| self.at(a, b) - level);
+                if v.iter().any(|x| !x.is_finite()) {
+                    continue;
+                }
+                let p = c.map(|(a, b)| g.node(a, b));
+                let mut cuts: Vec<(usize, Point)> = Vec::with_capacity(4);
+                for e in 0..4 {
+                    let (a, b) = (e, (e + 1) % 4);
+                    if (v[a] < 0.0) != (v[b] < 0.0) {
+                        let t = v[a] / (v[a] - v[b]);
+                        cuts.push((
+                            e,
+                            [
+                                p[a][0] + t * (p[b][0] - p[a][0]),
+                                p[a][1] + t * (p[b][1] - p[a][1]),
+                            ],
+                        ));
+                    }
+                }
+                match cuts.len() {
+                    2 => out.push([cuts[0].1, cuts[1].1]),
+                    4 => {
+                        // Saddle: pair the edges so that the centre's sign is kept together.
+                        let centre = v.iter().sum::<f64>() / 4.0;
+                        if (centre < 0.0) == (v[0] < 0.0) {
+                            out.push([cuts[0].1, cuts[1].1]);
+                            out.push([cuts[2].1, cuts[3].1]);
+                        } else {
+                            out.push([cuts[0].1, cuts[3].1]);
+                            out.push([cuts[1].1, cuts[2].1]);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+        out
+    }
+
     /// Writes the documented CSV layout: one line per y_j (j = 0 first), one column per x_i, `inf`
     /// where infinite.
     pub fn to_csv(&self) -> String {

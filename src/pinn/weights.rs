@@ -120,6 +120,40 @@ impl PinnWeights {
         }
     }
 
+    /// Value V and control u at every node of `grid` (flat, x fastest, as
+    /// [`crate::hjr::Grid::idx`]), by one batched forward pass on the CPU: what a heatmap frame
+    /// and `neurohjr value` cost.
+    pub fn field(&self, grid: &crate::hjr::Grid) -> (Vec<f64>, Vec<Point>) {
+        use burn::tensor::{Tensor, TensorData};
+        let device = Device::flex();
+        let model = self.to_model(&device);
+        let mut pts = Vec::with_capacity(grid.len() * 2);
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                let p = grid.node(i, j);
+                pts.push(p[0] as f32);
+                pts.push(p[1] as f32);
+            }
+        }
+        let p = Tensor::<2>::from_data(TensorData::new(pts, [grid.len(), 2]), &device);
+        let f = model.forward(p, false);
+        let v: Vec<f64> =
+            f.v.into_data()
+                .try_to_vec::<f32>()
+                .unwrap_or_default()
+                .into_iter()
+                .map(f64::from)
+                .collect();
+        let u: Vec<Point> =
+            f.u.into_data()
+                .try_to_vec::<f32>()
+                .unwrap_or_default()
+                .chunks_exact(2)
+                .map(|c| [f64::from(c[0]), f64::from(c[1])])
+                .collect();
+        (v, u)
+    }
+
     /// JSON text of the weights.
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).unwrap_or_default()

@@ -210,3 +210,44 @@ fn csv_layout_and_interpolation() {
     assert!((cell - v.at(3, 0)).abs() < 1e-6);
     assert!(hjr::solve(&s, &SolveSettings::new(Method::Sweep, 2)).is_err());
 }
+
+#[test]
+fn zero_contour_of_a_disc_lies_on_its_circle() {
+    // Signed distance to a disc of radius 7 at (20, 22) on a 91-node grid (0.5 m): every contour
+    // vertex lies on the circle within the linear-interpolation error (≪ h), and the contour's
+    // length approximates the circumference within 1 %.
+    let grid = Grid::new([45.0, 45.0], 91);
+    let (c, r) = ([20.0, 22.0], 7.0);
+    let mut values = Vec::with_capacity(grid.len());
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let p = grid.node(i, j);
+            values.push(((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() - r);
+        }
+    }
+    let v = ValueGrid {
+        grid,
+        values,
+        work: 0,
+    };
+    let segs = v.contour(0.0);
+    assert!(segs.len() > 50, "{} segments", segs.len());
+    let mut length = 0.0;
+    for s in &segs {
+        for p in s {
+            let d = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt();
+            assert!((d - r).abs() < 0.02, "vertex at radius {d}");
+        }
+        length += ((s[1][0] - s[0][0]).powi(2) + (s[1][1] - s[0][1]).powi(2)).sqrt();
+    }
+    let circ = std::f64::consts::TAU * r;
+    assert!(
+        (length - circ).abs() / circ < 0.01,
+        "length {length} vs {circ}"
+    );
+    // A level outside the range has no contour; infinite cells are skipped.
+    assert!(v.contour(1e3).is_empty());
+    let mut inf = v.clone();
+    inf.values.iter_mut().for_each(|x| *x = f64::INFINITY);
+    assert!(inf.contour(0.0).is_empty());
+}

@@ -1,11 +1,14 @@
 //! Integration tests, one module per library module.
 
+#[cfg(feature = "app")]
+mod app;
 mod cli;
 mod dynamics;
 mod hjr;
 mod pinn;
 mod report;
 mod scenario;
+mod share;
 mod sim;
 
 /// Twelve unsafe discs (radius 3) on a circle of radius 6 around the goal (25, 25): they overlap,

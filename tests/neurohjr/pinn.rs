@@ -262,3 +262,27 @@ fn interactive_policy_avoids_on_scenario_1() {
             .any(|t| t.mode == neurohjr::sim::Mode::Straight)
     );
 }
+
+#[test]
+fn batched_field_matches_single_queries() {
+    let device = Device::flex();
+    let cfg = ModelConfig::default();
+    let m = PinnModel::init(&cfg, 3, &device);
+    let w = PinnWeights::from_model(&m, cfg, String::new(), 0).unwrap();
+    let grid = neurohjr::hjr::Grid::new([45.0, 45.0], 17);
+    let (v, u) = w.field(&grid);
+    assert_eq!(v.len(), grid.len());
+    assert_eq!(u.len(), grid.len());
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let (uq, vq) = w.eval(grid.node(i, j));
+            let k = grid.idx(i, j);
+            assert!(
+                (v[k] - vq).abs() < 1e-4,
+                "V at ({i}, {j}): {} vs {vq}",
+                v[k]
+            );
+            assert!((u[k][0] - uq[0]).abs() < 1e-4 && (u[k][1] - uq[1]).abs() < 1e-4);
+        }
+    }
+}

@@ -1,0 +1,565 @@
+//! The side panels: world settings, layers, training, runs, Monte Carlo, import/export.
+
+use super::view::Tool;
+use super::{Ctrl, Layer, NeuroHjrApp, log_line, platform, plot};
+use crate::hjr::Method;
+use crate::report::mean_std;
+use crate::scenario::{MAX_OBSTACLES, Placement, Scenario, random_obstacles};
+use crate::sim::Metrics;
+use egui::{Color32, RichText, Ui};
+
+/// Title, status line, sharing and export buttons.
+pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    let ctx = ui.ctx().clone();
+    egui::Panel::top("top").show(ui, |ui| {
+        ui.horizontal_wrapped(|ui| {
+            ui.heading("NeuroHJR");
+            ui.label("PINN reachability vs grid HJR");
+            ui.separator();
+            if ui
+                .button("Copy link")
+                .on_hover_text("URL with the scenario, settings and seed")
+                .clicked()
+            {
+                let url = app.share_url();
+                ctx.copy_text(url);
+                app.info("link copied: it reproduces this world and its settings");
+            }
+            if ui.button("Export scenario").clicked() {
+                let r = platform::save_file(
+                    "neurohjr-scenario.json",
+                    "application/json",
+                    app.state.scenario.to_json().as_bytes(),
+                );
+                report(app, r);
+            }
+            let has_w = app.weights.is_some();
+            if ui
+                .add_enabled(has_w, egui::Button::new("Export weights"))
+                .clicked()
+                && let Some(w) = &app.weights
+            {
+                let r = platform::save_file(
+                    "neurohjr-weights.json",
+                    "application/json",
+                    w.to_json().as_bytes(),
+                );
+                report(app, r);
+            }
+            if ui.button("Save PNG").clicked() {
+                app.export_png(&ctx);
+            }
+            if ui.button("Reset view").clicked() {
+                app.view.zoom = 1.0;
+                app.view.center = None;
+            }
+            ui.separator();
+            ui.label(format!("{:.0} fps", app.meters.fps()));
+        });
+        if let Some(m) = &app.message {
+            let color = if m.error {
+                Color32::from_rgb(230, 80, 60)
+            } else {
+                ui.visuals().text_color()
+            };
+            ui.label(RichText::new(&m.text).color(color));
+        }
+    });
+}
+
+fn report(app: &mut NeuroHjrApp, r: Result<String, String>) {
+    match r {
+        Ok(m) => app.info(m),
+        Err(e) => app.refuse(e),
+    }
+}
+
+/// World, layers and training.
+pub fn left_panel(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    egui::Panel::left("left")
+        .resizable(true)
+        .default_size(290.0)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                world_section(app, ui);
+                ui.separator();
+                layer_section(app, ui);
+                ui.separator();
+                training_section(app, ui);
+            });
+        });
+}
+
+fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    ui.strong("World");
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut app.view.tool, Tool::Move, "Move")
+            .on_hover_text(
+                "drag start, goal, obstacles; click empty space to add; right-click deletes",
+            );
+        ui.selectable_value(&mut app.view.tool, Tool::Add, "Add");
+        ui.selectable_value(&mut app.view.tool, Tool::Erase, "Erase");
+    });
+    world_slider(
+        app,
+        ui,
+        0.5..=5.0,
+        "R obstacle (m)",
+        "obstacle radius",
+        |s| &mut s.obstacle_radius,
+    );
+    world_slider(app, ui, 0.0..=3.0, "δ margin (m)", "safety margin", |s| {
+        &mut s.safety_margin
+    });
+    world_slider(app, ui, 0.1..=3.0, "goal radius (m)", "goal radius", |s| {
+        &mut s.goal_radius
+    });
+    let mut rho = app.state.sensor_range;
+    if ui
+        .add(egui::Slider::new(&mut rho, 1.0..=15.0).text("ρ sensor (m)"))
+        .changed()
+    {
+        app.state.sensor_range = rho;
+        app.runs.clear();
+    }
+    ui.horizontal(|ui| {
+        ui.label("seed");
+        ui.add(egui::DragValue::new(&mut app.state.seed));
+        ui.label("obstacles");
+        ui.add(egui::DragValue::new(&mut app.state.obstacle_count).range(0..=60));
+    });
+    ui.horizontal(|ui| {
+        if ui.button("Randomise").clicked() {
+            let n = app.state.obstacle_count.min(MAX_OBSTACLES);
+            match random_obstacles(
+                &app.state.scenario,
+                app.state.seed,
+                n,
+                Placement::Corridor(7.0),
+            ) {
+                Ok(obs) => {
+                    let s = Scenario {
+                        obstacles: obs,
+                        ..app.state.scenario.clone()
+                    };
+                    let seed = app.state.seed;
+                    app.commit_scenario(s, &format!("randomise seed {seed} obstacles {n}"));
+                }
+                Err(e) => app.refuse(format!("refused: {e}")),
+            }
+        }
+        for name in crate::scenario::BUILTIN_NAMES {
+            if ui
+                .small_button(name.trim_start_matches("scenario-"))
+                .on_hover_text(name)
+                .clicked()
+                && let Ok(s) = Scenario::builtin(name)
+            {
+                app.commit_scenario(s, &format!("load {name}"));
+            }
+        }
+    });
+    ui.label(
+        RichText::new(format!(
+            "{} obstacles, R_d = {:.1} m",
+            app.state.scenario.obstacles.len(),
+            app.state.scenario.unsafe_radius()
+        ))
+        .weak(),
+    );
+}
+
+/// A slider on one scenario number: previews while dragging where the world stays valid (else
+/// refuses with the reason), commits on release.
+fn world_slider(
+    app: &mut NeuroHjrApp,
+    ui: &mut Ui,
+    range: std::ops::RangeInclusive<f64>,
+    label: &str,
+    name: &str,
+    field: fn(&mut Scenario) -> &mut f64,
+) {
+    let mut s = app.state.scenario.clone();
+    let mut v = *field(&mut s);
+    let resp = ui.add(egui::Slider::new(&mut v, range).text(label));
+    if resp.changed() {
+        *field(&mut s) = v;
+        match s.validate() {
+            Ok(()) => app.state.scenario = s,
+            Err(e) => app.refuse(format!("refused: {e}")),
+        }
+    }
+    if resp.drag_stopped() || (resp.changed() && !resp.dragged()) {
+        let v = *field(&mut app.state.scenario);
+        app.world_changed(&format!("{name} {v:.2}"));
+    }
+}
+
+fn layer_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    ui.strong("Layers");
+    egui::ComboBox::from_label("heatmap")
+        .selected_text(app.layer.label())
+        .show_ui(ui, |ui| {
+            for l in Layer::ALL {
+                ui.selectable_value(&mut app.layer, l, l.label());
+            }
+        });
+    ui.checkbox(&mut app.show_contour, "V_nn = 0 contour");
+    ui.checkbox(&mut app.show_arrows, "learned control field");
+    let _ = app.show_samples_disc;
+}
+
+fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    ui.strong("Training");
+    let mut preset = app.state.preset.clone();
+    egui::ComboBox::from_label("preset")
+        .selected_text(&preset)
+        .show_ui(ui, |ui| {
+            ui.selectable_value(&mut preset, "interactive".to_string(), "interactive");
+            ui.selectable_value(&mut preset, "paper".to_string(), "paper");
+        });
+    if preset != app.state.preset {
+        let p = if preset == "paper" {
+            crate::pinn::Preset::Paper
+        } else {
+            crate::pinn::Preset::Interactive
+        };
+        let c = crate::pinn::TrainConfig::preset(p);
+        app.state.preset = preset;
+        app.state.epochs = c.epochs;
+        app.state.lr = c.lr;
+        app.rebuild_trainer();
+    }
+    ui.horizontal(|ui| {
+        ui.label("epochs");
+        ui.add(egui::DragValue::new(&mut app.state.epochs).range(1..=100_000));
+        ui.label("lr");
+        let mut lr = app.state.lr;
+        if ui
+            .add(
+                egui::DragValue::new(&mut lr)
+                    .range(1e-5..=0.1)
+                    .speed(1e-4)
+                    .max_decimals(5),
+            )
+            .changed()
+        {
+            app.state.lr = lr;
+            if let Some(t) = app.trainer.as_mut() {
+                t.set_lr(lr);
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("N_c");
+        let a = ui.add(egui::DragValue::new(&mut app.state.n_collocation).range(100..=50_000));
+        ui.label("N_b");
+        let b = ui.add(egui::DragValue::new(&mut app.state.n_boundary).range(0..=50_000));
+        if (a.drag_stopped() || a.lost_focus()) || (b.drag_stopped() || b.lost_focus()) {
+            app.rebuild_trainer();
+        }
+    });
+    ui.add(
+        egui::Slider::new(&mut app.budget_ms, 5.0..=200.0)
+            .text("ms per frame")
+            .logarithmic(true),
+    );
+    ui.horizontal(|ui| {
+        let label = if app.training { "Pause" } else { "Train" };
+        if ui.button(label).clicked() {
+            if app.training {
+                app.training = false;
+                app.snapshot();
+                log_line("train paused");
+            } else {
+                app.start_training();
+            }
+        }
+        if ui
+            .button("Step")
+            .on_hover_text("one optimiser step")
+            .clicked()
+            && app.ensure_trainer()
+        {
+            if let Some(t) = app.trainer.as_mut() {
+                t.step(1);
+            }
+            app.snapshot();
+        }
+        if ui.button("Reset").clicked() {
+            app.reset_training();
+        }
+    });
+    let epoch = app
+        .trainer
+        .as_ref()
+        .map_or(app.weights.as_ref().map_or(0, |w| w.epochs), |t| t.epoch);
+    let target = app.state.epochs.max(1);
+    let rate = app.meters.epochs_per_s();
+    let eta = if app.training && rate > 0.0 && epoch < target {
+        format!(", ETA {:.0} s", (target - epoch) as f64 / rate)
+    } else {
+        String::new()
+    };
+    ui.add(
+        egui::ProgressBar::new((epoch as f32 / target as f32).min(1.0))
+            .text(format!("epoch {epoch} / {target}{eta}")),
+    );
+    if app.training {
+        ui.label(RichText::new(format!("{rate:.1} epochs/s")).weak());
+    }
+    if let Some(t) = &app.trainer {
+        let h = &t.history;
+        let wg = t.config().weights.goal;
+        let umax = t.config().model.u_max;
+        let series = [
+            plot::Series {
+                name: "total",
+                color: Color32::from_gray(220),
+                // The goal term is negative: shift by its bound so that the total plots on a
+                // log axis.
+                values: h
+                    .iter()
+                    .map(|l| l.total + wg * umax * std::f64::consts::SQRT_2)
+                    .collect(),
+            },
+            plot::Series {
+                name: "pde",
+                color: Color32::from_rgb(90, 160, 255),
+                values: h.iter().map(|l| l.pde).collect(),
+            },
+            plot::Series {
+                name: "value",
+                color: Color32::from_rgb(120, 220, 120),
+                values: h.iter().map(|l| l.value).collect(),
+            },
+            plot::Series {
+                name: "obstacle",
+                color: Color32::from_rgb(240, 100, 90),
+                values: h.iter().map(|l| l.obstacle).collect(),
+            },
+            plot::Series {
+                name: "goal+√2",
+                color: Color32::from_rgb(240, 200, 60),
+                values: h
+                    .iter()
+                    .map(|l| l.goal + umax * std::f64::consts::SQRT_2)
+                    .collect(),
+            },
+        ];
+        plot::log_plot(ui, 170.0, &series);
+        ui.label(
+            RichText::new(
+                "total + w_goal·√2·u_max and L_goal + √2·u_max are shifted to be positive",
+            )
+            .weak()
+            .small(),
+        );
+    }
+}
+
+/// Runs, metrics, Monte Carlo, sensor sweep, scenario JSON.
+pub fn right_panel(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    egui::Panel::right("right")
+        .resizable(true)
+        .default_size(330.0)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                run_section(app, ui);
+                ui.separator();
+                monte_carlo_section(app, ui);
+                ui.separator();
+                json_section(app, ui);
+            });
+        });
+}
+
+fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    ui.strong("Run");
+    ui.horizontal(|ui| {
+        for (k, c) in Ctrl::ALL.into_iter().enumerate() {
+            ui.checkbox(&mut app.run_enabled[k], c.name());
+        }
+    });
+    ui.horizontal(|ui| {
+        egui::ComboBox::from_label("grid method")
+            .selected_text(app.hjr_method.name())
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut app.hjr_method, Method::Sweep, "sweep (fast)");
+                ui.selectable_value(&mut app.hjr_method, Method::Levelset, "levelset (slow)");
+            });
+        ui.checkbox(&mut app.latency_measured, "hold while computing")
+            .on_hover_text("measured latency: the vehicle waits while a controller computes");
+    });
+    ui.horizontal(|ui| {
+        if ui.button("Run").clicked() {
+            app.run_all();
+        }
+        let label = if app.playing { "Pause" } else { "Play" };
+        if ui.button(label).on_hover_text("play / pause").clicked() {
+            app.playing = !app.playing;
+        }
+        if ui.button("Step").on_hover_text("advance 1 s").clicked() {
+            app.playing = false;
+            app.playhead += 1.0;
+        }
+        if ui.button("Rewind").on_hover_text("back to t = 0").clicked() {
+            app.playhead = 0.0;
+        }
+        ui.add(
+            egui::Slider::new(&mut app.speed, 0.5..=40.0)
+                .text("speed")
+                .logarithmic(true),
+        );
+    });
+    if !app.runs.is_empty() {
+        ui.label(format!("t = {:.1} s", app.playhead));
+        egui::Grid::new("metrics").striped(true).show(ui, |ui| {
+            for h in [
+                "",
+                "reached",
+                "time s",
+                "length m",
+                "clear. m",
+                "coll.",
+                "compute s",
+            ] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for (c, rec) in &app.runs {
+                let m = &rec.metrics;
+                ui.colored_label(c.color(), c.name());
+                ui.label(if m.reached { "yes" } else { "no" });
+                ui.label(format!("{:.1}", m.time_s));
+                ui.label(format!("{:.1}", m.path_length_m));
+                ui.label(format!("{:.2}", m.min_clearance_m));
+                ui.label(if m.collided { "1" } else { "0" });
+                ui.label(format!("{:.3}", m.compute_s));
+                ui.end_row();
+            }
+        });
+    }
+}
+
+fn summary(ms: &[&Metrics]) -> (String, String, usize, usize, usize) {
+    let ok: Vec<&&Metrics> = ms.iter().filter(|m| m.reached).collect();
+    let t: Vec<f64> = ok.iter().map(|m| m.time_s).collect();
+    let l: Vec<f64> = ok.iter().map(|m| m.path_length_m).collect();
+    let f = |x: Option<(f64, f64)>| x.map_or("–".into(), |(m, s)| format!("{m:.1} ± {s:.1}"));
+    (
+        f(mean_std(&t)),
+        f(mean_std(&l)),
+        ok.len(),
+        ms.iter().filter(|m| m.collided).count(),
+        ms.iter().filter(|m| m.violated).count(),
+    )
+}
+
+fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    ui.strong("Monte Carlo (this world)");
+    ui.horizontal(|ui| {
+        ui.label("runs");
+        ui.add(egui::DragValue::new(&mut app.mc_runs).range(1..=1000));
+        if ui.button("Start").clicked() {
+            app.start_monte_carlo();
+        }
+        if ui.button("Sensor 3/5/7 m").clicked() {
+            app.sensor_sweep();
+        }
+    });
+    if let Some(mc) = &app.mc {
+        ui.add(
+            egui::ProgressBar::new(mc.done as f32 / mc.runs.max(1) as f32)
+                .text(format!("{} / {} runs", mc.done, mc.runs)),
+        );
+        let nn: Vec<&Metrics> = mc.results.iter().filter_map(|r| r.0.as_ref()).collect();
+        let hj: Vec<&Metrics> = mc.results.iter().map(|r| &r.1).collect();
+        egui::Grid::new("mc").striped(true).show(ui, |ui| {
+            for h in ["", "time s", "length m", "reached", "coll.", "viol."] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for (name, ms) in [("neurohjr", &nn), ("hjr", &hj)] {
+                if ms.is_empty() {
+                    continue;
+                }
+                let (t, l, ok, c, v) = summary(ms);
+                ui.label(name);
+                ui.label(t);
+                ui.label(l);
+                ui.label(format!("{ok}/{}", ms.len()));
+                ui.label(c.to_string());
+                ui.label(v.to_string());
+                ui.end_row();
+            }
+        });
+        let mean = |ms: &[&Metrics], f: fn(&Metrics) -> f64| {
+            mean_std(
+                &ms.iter()
+                    .filter(|m| m.reached)
+                    .map(|m| f(m))
+                    .collect::<Vec<_>>(),
+            )
+        };
+        if let (Some((tn, _)), Some((th, _))) = (mean(&nn, |m| m.time_s), mean(&hj, |m| m.time_s))
+            && let (Some((ln, _)), Some((lh, _))) = (
+                mean(&nn, |m| m.path_length_m),
+                mean(&hj, |m| m.path_length_m),
+            )
+        {
+            ui.label(format!(
+                "Table I: time reduction {:.1} %   Table II: efficiency {:.1} %",
+                100.0 * (th - tn) / th,
+                100.0 * (lh - ln) / lh
+            ));
+        }
+    }
+    if !app.sweep.is_empty() {
+        egui::Grid::new("sweep").striped(true).show(ui, |ui| {
+            for h in ["ρ m", "method", "reached", "time s", "length m"] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for (rho, c, m) in &app.sweep {
+                ui.label(format!("{rho:.0}"));
+                ui.label(c.name());
+                ui.label(if m.reached { "yes" } else { "no" });
+                ui.label(format!("{:.1}", m.time_s));
+                ui.label(format!("{:.1}", m.path_length_m));
+                ui.end_row();
+            }
+        });
+    }
+}
+
+fn json_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
+    egui::CollapsingHeader::new("Scenario JSON (import / export)")
+        .default_open(false)
+        .show(ui, |ui| {
+            ui.label(
+                RichText::new("Same schema as the CLI. Paste and apply, or drop a scenario or weights file on the window.")
+                    .weak()
+                    .small(),
+            );
+            ui.add(
+                egui::TextEdit::multiline(&mut app.json_text)
+                    .code_editor()
+                    .desired_rows(8)
+                    .desired_width(f32::INFINITY),
+            );
+            ui.horizontal(|ui| {
+                if ui.button("Apply").clicked() {
+                    let text = app.json_text.clone();
+                    if text.len() > 1024 * 1024 {
+                        app.refuse("refused: more than 1 MiB of text");
+                    } else {
+                        app.import_text(&text);
+                    }
+                }
+                if ui.button("Revert").clicked() {
+                    app.json_text = app.state.scenario.to_json();
+                }
+            });
+        });
+}

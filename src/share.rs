@@ -1,0 +1,260 @@
+//! Shareable app state: the scenario, settings and seed, encoded for a URL and decoded safely.
+//!
+//! The state travels as `#s=<base64url(JSON)>` (or `?s=…`). Decoding is defensive: a size limit,
+//! strict base64url, the scenario's own validation and ranges on every setting. A refused payload
+//! gives a [`ShareError`] and the caller keeps (or falls back to) its current state.
+
+use crate::scenario::{Scenario, ScenarioError};
+use serde::{Deserialize, Serialize};
+
+/// Largest encoded payload accepted, in bytes (a scenario with the maximum number of obstacles
+/// fits comfortably).
+pub const MAX_PAYLOAD: usize = 48 * 1024;
+
+/// Why a shared-state payload was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShareError {
+    /// The payload is longer than [`MAX_PAYLOAD`].
+    #[error("shared state is {0} bytes long, at most {MAX_PAYLOAD} are accepted")]
+    TooLong(usize),
+    /// The payload is not base64url.
+    #[error("shared state is not base64url: {0}")]
+    Base64(String),
+    /// The decoded bytes are not UTF-8 JSON of the expected shape.
+    #[error("shared state is not valid JSON: {0}")]
+    Json(String),
+    /// The scenario inside was refused.
+    #[error("shared scenario refused: {0}")]
+    Scenario(#[from] ScenarioError),
+    /// A setting is out of range.
+    #[error("shared setting `{field}` out of range: {why}")]
+    Setting {
+        /// The field.
+        field: &'static str,
+        /// What is wrong.
+        why: String,
+    },
+}
+
+fn default_version() -> u32 {
+    1
+}
+fn default_seed() -> u64 {
+    11
+}
+fn default_count() -> usize {
+    10
+}
+fn default_sensor() -> f64 {
+    5.0
+}
+fn default_preset() -> String {
+    "interactive".into()
+}
+fn default_epochs() -> usize {
+    1500
+}
+fn default_lr() -> f64 {
+    3e-3
+}
+fn default_nc() -> usize {
+    8000
+}
+fn default_nb() -> usize {
+    5000
+}
+
+/// Everything a link reproduces: the world, the randomiser and training seed, and the settings
+/// a user can change. Every field is optional in JSON and takes the app's default when missing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SharedState {
+    /// Format version, 1.
+    #[serde(default = "default_version")]
+    pub version: u32,
+    /// The world (same schema as the CLI's scenario files).
+    #[serde(default)]
+    pub scenario: Scenario,
+    /// Seed of the obstacle randomiser and of training. Default 11 (built-in scenario-1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Obstacle count for "randomise". Default 10.
+    #[serde(default = "default_count")]
+    pub obstacle_count: usize,
+    /// Sensor range ρ, metres. Default 5.
+    #[serde(default = "default_sensor")]
+    pub sensor_range: f64,
+    /// Training preset, `interactive` or `paper`. Default `interactive`.
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    /// Training epochs. Default 1500 (the interactive preset).
+    #[serde(default = "default_epochs")]
+    pub epochs: usize,
+    /// Learning rate. Default 3e-3 (the interactive preset).
+    #[serde(default = "default_lr")]
+    pub lr: f64,
+    /// Free-space collocation points N_c. Default 8000.
+    #[serde(default = "default_nc")]
+    pub n_collocation: usize,
+    /// Boundary points N_b. Default 5000.
+    #[serde(default = "default_nb")]
+    pub n_boundary: usize,
+}
+
+impl Default for SharedState {
+    fn default() -> Self {
+        Self {
+            version: 1,
+            scenario: Scenario::builtin("scenario-1").unwrap_or_default(),
+            seed: default_seed(),
+            obstacle_count: default_count(),
+            sensor_range: default_sensor(),
+            preset: default_preset(),
+            epochs: default_epochs(),
+            lr: default_lr(),
+            n_collocation: default_nc(),
+            n_boundary: default_nb(),
+        }
+    }
+}
+
+fn setting(field: &'static str, why: impl Into<String>) -> ShareError {
+    ShareError::Setting {
+        field,
+        why: why.into(),
+    }
+}
+
+impl SharedState {
+    /// Checks the scenario and every setting's range.
+    pub fn validate(&self) -> Result<(), ShareError> {
+        if self.version != 1 {
+            return Err(setting(
+                "version",
+                format!("unknown version {}", self.version),
+            ));
+        }
+        self.scenario.validate()?;
+        if self.obstacle_count > crate::scenario::MAX_OBSTACLES {
+            return Err(setting("obstacle_count", "more than the maximum"));
+        }
+        if !(self.sensor_range.is_finite() && (0.5..=45.0).contains(&self.sensor_range)) {
+            return Err(setting("sensor_range", "must be in [0.5, 45] m"));
+        }
+        if self.preset != "interactive" && self.preset != "paper" {
+            return Err(setting("preset", "must be `interactive` or `paper`"));
+        }
+        if !(1..=100_000).contains(&self.epochs) {
+            return Err(setting("epochs", "must be in 1..=100000"));
+        }
+        if !(self.lr.is_finite() && self.lr > 0.0 && self.lr < 1.0) {
+            return Err(setting("lr", "must be in (0, 1)"));
+        }
+        if !(1..=100_000).contains(&self.n_collocation) {
+            return Err(setting("n_collocation", "must be in 1..=100000"));
+        }
+        if self.n_boundary > 100_000 {
+            return Err(setting("n_boundary", "must be at most 100000"));
+        }
+        Ok(())
+    }
+
+    /// The URL-safe encoding (base64url of compact JSON, no padding).
+    pub fn encode(&self) -> String {
+        base64url_encode(serde_json::to_string(self).unwrap_or_default().as_bytes())
+    }
+
+    /// Decodes and validates an encoded state.
+    pub fn decode(text: &str) -> Result<Self, ShareError> {
+        if text.len() > MAX_PAYLOAD {
+            return Err(ShareError::TooLong(text.len()));
+        }
+        let bytes = base64url_decode(text)?;
+        let json = std::str::from_utf8(&bytes).map_err(|e| ShareError::Json(e.to_string()))?;
+        let state: Self =
+            serde_json::from_str(json).map_err(|e| ShareError::Json(e.to_string()))?;
+        state.validate()?;
+        Ok(state)
+    }
+}
+
+/// What the page's URL asks for: a shared state (or why it was refused) and the flags.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct UrlRequest {
+    /// `s=…` was present: the decoded state or the reason it was refused.
+    pub state: Option<Result<SharedState, ShareError>>,
+    /// `autotrain=1` (or `true`): start training at once.
+    pub autotrain: bool,
+}
+
+/// Reads the `s` and `autotrain` parameters from a URL's query (`?a=1&b=2`) and fragment
+/// (`#s=…`), either of which may be empty; other parameters are ignored, the fragment wins.
+pub fn parse_url(query: &str, fragment: &str) -> UrlRequest {
+    let mut req = UrlRequest::default();
+    let mut payload: Option<String> = None;
+    for part in [query, fragment] {
+        let part = part.trim_start_matches(['?', '#']);
+        for pair in part.split('&').filter(|p| !p.is_empty()) {
+            let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
+            match k {
+                "s" => payload = Some(v.to_string()),
+                "autotrain" => req.autotrain = matches!(v, "1" | "true" | "yes" | ""),
+                _ => {}
+            }
+        }
+    }
+    req.state = payload.map(|p| SharedState::decode(&p));
+    req
+}
+
+const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
+
+/// base64url without padding (RFC 4648 §5).
+pub fn base64url_encode(bytes: &[u8]) -> String {
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            chunk.get(1).copied().unwrap_or(0),
+            chunk.get(2).copied().unwrap_or(0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        let chars = chunk.len() + 1;
+        for k in 0..chars {
+            out.push(ALPHABET[((n >> (18 - 6 * k)) & 63) as usize] as char);
+        }
+    }
+    out
+}
+
+/// Decodes base64url (padding `=` tolerated, nothing else outside the alphabet).
+pub fn base64url_decode(text: &str) -> Result<Vec<u8>, ShareError> {
+    let text = text.trim_end_matches('=');
+    if text.len() % 4 == 1 {
+        return Err(ShareError::Base64("truncated input".into()));
+    }
+    let mut out = Vec::with_capacity(text.len() * 3 / 4);
+    let mut acc = 0u32;
+    let mut bits = 0;
+    for (i, c) in text.bytes().enumerate() {
+        let v = match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'-' | b'+' => 62,
+            b'_' | b'/' => 63,
+            _ => {
+                return Err(ShareError::Base64(format!(
+                    "unexpected character at position {i}"
+                )));
+            }
+        };
+        acc = (acc << 6) | u32::from(v);
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+            acc &= (1 << bits) - 1;
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,213 @@
+// Drives the built web app (dist/) in headless Chromium through its documented log interface:
+// ready, live training via ?autotrain=1 combined with a shared state, a mouse drag of an
+// obstacle, a run of the controllers, a hostile link; checks screenshots are not blank and
+// writes the measurements (load time, wasm size, fps, epochs/s) to $OUT_DIR/results.json.
+//
+// Usage: node tests/browser/app.test.mjs [dist dir] [out dir]
+import { chromium } from 'playwright-core';
+import http from 'node:http';
+import fs from 'node:fs';
+import path from 'node:path';
+import zlib from 'node:zlib';
+
+const dist = path.resolve(process.argv[2] || 'dist');
+const outDir = path.resolve(process.argv[3] || 'target/browser-test');
+fs.mkdirSync(outDir, { recursive: true });
+const chromePath = process.env.CHROMIUM || '/usr/bin/chromium';
+const TIMEOUT = Number(process.env.BROWSER_TEST_TIMEOUT_S || 240) * 1000;
+
+function fail(msg) {
+  console.error(`FAIL: ${msg}`);
+  process.exitCode = 1;
+  throw new Error(msg);
+}
+
+// A static server with the right MIME types (application/wasm matters).
+const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm',
+  '.json': 'application/json', '.svg': 'image/svg+xml', '.css': 'text/css' };
+const httpErrors = [];
+const server = http.createServer((req, res) => {
+  const url = new URL(req.url, 'http://127.0.0.1');
+  let p = path.join(dist, decodeURIComponent(url.pathname));
+  if (!p.startsWith(dist)) { res.writeHead(403); res.end(); return; }
+  if (fs.existsSync(p) && fs.statSync(p).isDirectory()) p = path.join(p, 'index.html');
+  if (!fs.existsSync(p)) { httpErrors.push(url.pathname); res.writeHead(404); res.end(); return; }
+  res.writeHead(200, { 'Content-Type': types[path.extname(p)] || 'application/octet-stream' });
+  fs.createReadStream(p).pipe(res);
+});
+await new Promise((r) => server.listen(0, '127.0.0.1', r));
+const base = `http://127.0.0.1:${server.address().port}`;
+
+// Decodes an 8-bit RGB(A) PNG (what Chromium writes) and says whether it shows something:
+// many colours and no single colour over 90 % of the pixels.
+function pngStats(buf) {
+  let off = 8, w = 0, h = 0, ct = 0, idat = [];
+  while (off < buf.length) {
+    const len = buf.readUInt32BE(off), type = buf.toString('ascii', off + 4, off + 8);
+    const data = buf.subarray(off + 8, off + 8 + len);
+    if (type === 'IHDR') { w = data.readUInt32BE(0); h = data.readUInt32BE(4); ct = data[9]; }
+    if (type === 'IDAT') idat.push(data);
+    off += 12 + len;
+  }
+  const bpp = ct === 6 ? 4 : 3;
+  const raw = zlib.inflateSync(Buffer.concat(idat));
+  const stride = w * bpp, img = Buffer.alloc(stride * h);
+  for (let y = 0; y < h; y++) {
+    const f = raw[y * (stride + 1)], src = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    for (let x = 0; x < stride; x++) {
+      const a = x >= bpp ? img[y * stride + x - bpp] : 0, b = y > 0 ? img[(y - 1) * stride + x] : 0;
+      const c = x >= bpp && y > 0 ? img[(y - 1) * stride + x - bpp] : 0;
+      let v = src[x];
+      if (f === 1) v += a; else if (f === 2) v += b; else if (f === 3) v += (a + b) >> 1;
+      else if (f === 4) { const p = a + b - c, pa = Math.abs(p - a), pb = Math.abs(p - b), pc = Math.abs(p - c);
+        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c; }
+      img[y * stride + x] = v & 255;
+    }
+  }
+  const counts = new Map();
+  for (let i = 0; i < w * h; i += 7) {
+    const k = (img[i * bpp] << 16) | (img[i * bpp + 1] << 8) | img[i * bpp + 2];
+    counts.set(k, (counts.get(k) || 0) + 1);
+  }
+  const top = Math.max(...counts.values()) / [...counts.values()].reduce((s, x) => s + x, 0);
+  return { width: w, height: h, colours: counts.size, topShare: top };
+}
+
+function checkScreenshot(file, what) {
+  const s = pngStats(fs.readFileSync(file));
+  console.log(`screenshot ${path.basename(file)}: ${s.width}x${s.height}, ${s.colours} colours, top colour ${(100 * s.topShare).toFixed(1)} %`);
+  if (s.colours < 50 || s.topShare > 0.9) fail(`${what}: screenshot looks blank (${JSON.stringify(s)})`);
+  return s;
+}
+
+const browser = await chromium.launch({
+  executablePath: chromePath,
+  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync',
+    '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+});
+const results = {};
+try {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 860 } });
+  const lines = [];
+  const errors = [];
+  const waiters = [];
+  page.on('console', (m) => {
+    const t = m.text();
+    if (m.type() === 'error') errors.push(t);
+    if (t.startsWith('neurohjr: ')) {
+      lines.push({ t: Date.now(), text: t });
+      if (!t.startsWith('neurohjr: stats')) console.log(`  [page] ${t}`);
+      else console.log(`  [page] ${t}`);
+    }
+    for (const w of [...waiters]) w();
+  });
+  page.on('pageerror', (e) => errors.push(`pageerror: ${e.message}`));
+  page.on('response', (r) => { if (r.status() >= 400) errors.push(`HTTP ${r.status()} ${r.url()}`); });
+  const waitFor = (pred, what, ms = TIMEOUT) => new Promise((resolve, reject) => {
+    const check = () => {
+      const hit = lines.find((l) => pred(l.text));
+      if (hit) { waiters.splice(waiters.indexOf(check), 1); clearTimeout(timer); resolve(hit); }
+      if (errors.length) { waiters.splice(waiters.indexOf(check), 1); clearTimeout(timer); reject(new Error(`console error while waiting for ${what}: ${errors[0]}`)); }
+    };
+    const timer = setTimeout(() => { waiters.splice(waiters.indexOf(check), 1); reject(new Error(`timed out waiting for ${what}`)); }, ms);
+    waiters.push(check);
+    check();
+  });
+
+  // A shared state: two obstacles, seed 5, combined with the autotrain flag.
+  const state = { scenario: { obstacles: [[20, 20], [30, 31]] }, seed: 5, epochs: 1500 };
+  const payload = Buffer.from(JSON.stringify(state)).toString('base64url');
+  const t0 = Date.now();
+  await page.goto(`${base}/index.html?autotrain=1#s=${payload}`);
+  const ready = await waitFor((t) => t === 'neurohjr: ready', 'ready');
+  results.page_load_to_ready_ms = ready.t - t0;
+  const view = await waitFor((t) => t.startsWith('neurohjr: view '), 'view line');
+
+  // Training: a falling loss.
+  const epochRe = /^neurohjr: epoch (\d+) loss (-?[\d.e+-]+)$/;
+  const first = await waitFor((t) => epochRe.test(t), 'first epoch line');
+  const firstLoss = Number(first.text.match(epochRe)[2]);
+  const later = await waitFor((t) => { const m = t.match(epochRe); return m && Number(m[1]) >= 300; }, 'epoch 300');
+  const laterLoss = Number(later.text.match(epochRe)[2]);
+  console.log(`loss ${firstLoss} -> ${laterLoss}`);
+  if (!(laterLoss < firstLoss)) fail(`loss did not fall: ${firstLoss} -> ${laterLoss}`);
+  const e0 = Number(first.text.match(epochRe)[1]), e1 = Number(later.text.match(epochRe)[1]);
+  results.epochs_per_s_log = (e1 - e0) / ((later.t - first.t) / 1000);
+  const shot1 = path.join(outDir, 'training.png');
+  await page.screenshot({ path: shot1 });
+  results.screenshot_training = checkScreenshot(shot1, 'training');
+
+  // Drag obstacle 0 from (20, 20) by +4 m in x with the mouse.
+  // The latest view line: the layout settles over the first frames.
+  const lastView = [...lines].reverse().find((l) => l.text.startsWith('neurohjr: view ')) || view;
+  const v = lastView.text.split(' ').slice(2).map(Number); // x0 y0 x1 y1 "world" W H
+  const [x0, y0, x1, y1] = v; const W = v[5], H = v[6];
+  const toScreen = (p) => [x0 + (p[0] / W) * (x1 - x0), y1 - (p[1] / H) * (y1 - y0)];
+  const [sx, sy] = toScreen([20, 20]);
+  const [tx, ty] = toScreen([24, 20]);
+  await page.mouse.move(sx, sy);
+  await page.mouse.down();
+  for (let k = 1; k <= 12; k++) {
+    await page.mouse.move(sx + ((tx - sx) * k) / 12, sy + ((ty - sy) * k) / 12);
+    await page.waitForTimeout(40);
+  }
+  await page.mouse.up();
+  const edit = await waitFor((t) => t.startsWith('neurohjr: edit move obstacle 0 to'), 'drag edit', 30000);
+  const m = edit.text.match(/\(([\d.]+), ([\d.]+)\)/);
+  if (!m || Math.abs(Number(m[1]) - 24) > 0.6 || Math.abs(Number(m[2]) - 20) > 0.6) fail(`obstacle landed at ${edit.text}`);
+
+  // Training continues from the warm weights after the edit.
+  const after = lines.length;
+  await waitFor((t) => epochRe.test(t) && lines.findIndex((l) => l.text === t) >= after, 'epoch line after the edit');
+
+  // fps while training (the app's own meter, over its last 120 frames).
+  const stats = await waitFor((t) => t.startsWith('neurohjr: stats '), 'stats line');
+  const sm = stats.text.match(/fps=([\d.]+) epochs_per_s=([\d.]+)/);
+  results.fps_training = Number(sm[1]);
+  results.epochs_per_s = Number(sm[2]);
+
+  // Run the controllers (keyboard shortcut R on the canvas) and wait for both result lines.
+  await page.keyboard.press('KeyR');
+  const runRe = /^neurohjr: run (neurohjr|hjr) reached=(true|false) time=([\d.]+) length=([\d.]+)$/;
+  const r1 = await waitFor((t) => t.startsWith('neurohjr: run hjr '), 'hjr run', 60000);
+  if (!runRe.test(r1.text)) fail(`malformed run line ${r1.text}`);
+  if (!r1.text.includes('reached=true')) fail(`grid HJR did not reach the goal: ${r1.text}`);
+  await waitFor((t) => t.startsWith('neurohjr: run neurohjr '), 'neurohjr run', 60000);
+  await page.waitForTimeout(3000);
+  const shot2 = path.join(outDir, 'run.png');
+  await page.screenshot({ path: shot2 });
+  results.screenshot_run = checkScreenshot(shot2, 'run');
+  if (errors.length) fail(`console errors: ${errors.join(' | ')}`);
+
+  // A hostile link: garbage payload. The app must start with the default scenario, say why,
+  // and raise no error.
+  const page2 = await browser.newPage({ viewport: { width: 1000, height: 700 } });
+  const lines2 = [];
+  const errors2 = [];
+  page2.on('console', (m2) => { if (m2.type() === 'error') errors2.push(m2.text()); lines2.push(m2.text()); });
+  page2.on('pageerror', (e) => errors2.push(e.message));
+  await page2.goto(`${base}/index.html#s=${'%00'.repeat(10)}!!not-base64&autotrain=0`);
+  const deadline = Date.now() + 60000;
+  while (!lines2.includes('neurohjr: ready') && Date.now() < deadline) await page2.waitForTimeout(200);
+  if (!lines2.includes('neurohjr: ready')) fail('hostile link: app did not start');
+  if (!lines2.some((l) => l.startsWith('neurohjr: refused link'))) fail('hostile link: no refusal message');
+  if (errors2.length) fail(`hostile link: errors ${errors2.join(' | ')}`);
+  const overlay = await page2.evaluate(() => document.getElementById('error').className);
+  if (overlay === 'shown') fail('hostile link: error overlay shown');
+
+  // Sizes of what was served.
+  const wasm = fs.readdirSync(dist).find((f) => f.endsWith('.wasm'));
+  const bytes = fs.readFileSync(path.join(dist, wasm));
+  results.wasm_bytes = bytes.length;
+  results.wasm_gzip_bytes = zlib.gzipSync(bytes, { level: 9 }).length;
+  fs.writeFileSync(path.join(outDir, 'results.json'), JSON.stringify(results, null, 2));
+  console.log(JSON.stringify(results));
+  console.log('browser test passed');
+} catch (e) {
+  console.error(`FAIL: ${e.message}`);
+  process.exitCode = 1;
+} finally {
+  await browser.close();
+  server.close();
+}

@@ -241,6 +241,10 @@ impl NeuroHjrApp {
     /// from the last session's storage, else the default scenario.
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
         install_fonts(&cc.egui_ctx);
+        if let Some(rs) = &cc.wgpu_render_state {
+            let info = rs.adapter.get_info();
+            log_line(&format!("renderer {:?} {}", info.backend, info.name));
+        }
         let stored_state = cc
             .storage
             .and_then(|s| s.get_string(KEY_STATE))
@@ -481,11 +485,19 @@ impl NeuroHjrApp {
             self.training = false;
             return;
         };
+        // At least one step per frame; another only when it is expected to fit the budget
+        // (the last step's duration predicts the next).
         let clock = Instant::now();
         let mut restored = false;
-        while t.epoch < target && clock.elapsed().as_secs_f64() * 1e3 < self.budget_ms {
+        let mut last_ms = 0.0;
+        while t.epoch < target {
+            let spent = clock.elapsed().as_secs_f64() * 1e3;
+            if spent > 0.0 && spent + last_ms > self.budget_ms {
+                break;
+            }
             let r = t.step(1);
             restored |= r.nan_restored;
+            last_ms = clock.elapsed().as_secs_f64() * 1e3 - spent;
         }
         let epoch = t.epoch;
         // One log line per LOG_EVERY epochs: the mean total loss since the last line.
@@ -503,9 +515,6 @@ impl NeuroHjrApp {
         }
         let now = self.meters.now();
         self.meters.epochs_at.push((now, epoch));
-        if self.meters.epochs_at.len() > 240 {
-            self.meters.epochs_at.remove(0);
-        }
         if restored {
             self.refuse("non-finite loss: last good weights restored, Adam restarted");
         }
@@ -920,11 +929,21 @@ impl NeuroHjrApp {
 
     fn frame_bookkeeping(&mut self, ctx: &egui::Context) {
         let now = self.meters.now();
+        // Meters over the last 3 s (at least two frames).
         self.meters.frames.push(now);
-        if self.meters.frames.len() > 120 {
+        while self.meters.frames.len() > 2 && now - self.meters.frames[0] > 3.0 {
             self.meters.frames.remove(0);
         }
-        if self.training && now - self.meters.last_stats > 5.0 {
+        while self.meters.epochs_at.len() > 2 && now - self.meters.epochs_at[0].0 > 3.0 {
+            self.meters.epochs_at.remove(0);
+        }
+        let keep = self.meters.frames.len();
+        while self.meters.cpu_ms.len() > keep {
+            self.meters.cpu_ms.remove(0);
+        }
+        let busy =
+            self.training || self.playing || self.mc.as_ref().is_some_and(|m| m.done < m.runs);
+        if busy && now - self.meters.last_stats > 5.0 {
             self.meters.last_stats = now;
             let n = self.meters.cpu_ms.len().max(1) as f64;
             let (train, other) = self
@@ -956,11 +975,8 @@ impl NeuroHjrApp {
         {
             self.message = None;
         }
-        let busy = self.training
-            || self.playing
-            || self.mc.as_ref().is_some_and(|m| m.done < m.runs)
-            || self.screenshot.lock().map(|s| s.is_some()).unwrap_or(false);
-        if busy {
+        let shot = self.screenshot.lock().map(|s| s.is_some()).unwrap_or(false);
+        if busy || shot {
             ctx.request_repaint();
         }
     }
@@ -994,9 +1010,6 @@ impl NeuroHjrApp {
             let total = t0.elapsed().as_secs_f64() * 1e3;
             let train = self.meters.frame_train_ms;
             self.meters.cpu_ms.push((train, (total - train).max(0.0)));
-            if self.meters.cpu_ms.len() > 120 {
-                self.meters.cpu_ms.remove(0);
-            }
         }
         if !self.ready_logged {
             self.ready_logged = true;

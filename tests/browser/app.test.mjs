@@ -80,12 +80,13 @@ function checkScreenshot(file, what) {
   return s;
 }
 
-const browser = await chromium.launch({
-  executablePath: chromePath,
-  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-    '--disable-background-networking', '--disable-component-update', '--disable-sync',
-    '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-});
+const baseArgs = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+  '--disable-background-networking', '--disable-component-update', '--disable-sync',
+  '--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
+// No WebGPU adapter here: eframe's wgpu renderer falls back to WebGL2 (ANGLE on SwiftShader,
+// software). WebGPU on SwiftShader's Vulkan was tried: with --disable-gpu its frames never reach
+// the screenshots (blank), without it it is no faster (measured 3.2 fps).
+const browser = await chromium.launch({ executablePath: chromePath, args: baseArgs });
 const results = {};
 try {
   const page = await browser.newPage({ viewport: { width: 1400, height: 860 } });
@@ -116,12 +117,15 @@ try {
   });
 
   // A shared state: two obstacles, seed 5, combined with the autotrain flag.
-  const state = { scenario: { obstacles: [[20, 20], [30, 31]] }, seed: 5, epochs: 1500 };
+  // 20 000 epochs: training is still running for every measurement below.
+  const state = { scenario: { obstacles: [[20, 20], [30, 31]] }, seed: 5, epochs: 20000 };
   const payload = Buffer.from(JSON.stringify(state)).toString('base64url');
   const t0 = Date.now();
   await page.goto(`${base}/index.html?autotrain=1#s=${payload}`);
   const ready = await waitFor((t) => t === 'neurohjr: ready', 'ready');
   results.page_load_to_ready_ms = ready.t - t0;
+  const renderer = lines.find((l) => l.text.startsWith('neurohjr: renderer '));
+  results.renderer = renderer ? renderer.text.slice('neurohjr: renderer '.length) : 'unknown';
   const view = await waitFor((t) => t.startsWith('neurohjr: view '), 'view line');
 
   // Training: a falling loss.
@@ -162,7 +166,8 @@ try {
   await waitFor((t) => epochRe.test(t) && lines.findIndex((l) => l.text === t) >= after, 'epoch line after the edit');
 
   // fps while training (the app's own meter, over its last 120 frames).
-  const stats = await waitFor((t) => t.startsWith('neurohjr: stats '), 'stats line');
+  const editIdx = lines.indexOf(edit);
+  const stats = await waitFor((t) => t.startsWith('neurohjr: stats ') && lines.findIndex((l) => l.text === t) > editIdx, 'stats line after the edit');
   const sm = stats.text.match(/fps=([\d.]+) epochs_per_s=([\d.]+)/);
   results.fps_training = Number(sm[1]);
   results.epochs_per_s = Number(sm[2]);
@@ -195,6 +200,15 @@ try {
   if (errors2.length) fail(`hostile link: errors ${errors2.join(' | ')}`);
   const overlay = await page2.evaluate(() => document.getElementById('error').className);
   if (overlay === 'shown') fail('hostile link: error overlay shown');
+
+  // fps at a smaller window (software rendering cost grows with the pixel count).
+  await page.setViewportSize({ width: 800, height: 600 });
+  const resizedAt = lines.length;
+  // The second stats line after the resize: the meters cover the last 3 s.
+  const small = await waitFor((t) => t.startsWith('neurohjr: stats ') && lines.filter((l, i) => i >= resizedAt && l.text.startsWith('neurohjr: stats ')).length >= 2 && lines.findIndex((l) => l.text === t) > lines.findIndex((l, i) => i >= resizedAt && l.text.startsWith('neurohjr: stats ')), 'stats at 800x600');
+  const g = small.text.match(/fps=([\d.]+) epochs_per_s=([\d.]+)/);
+  results.fps_training_800x600 = Number(g[1]);
+  results.epochs_per_s_800x600 = Number(g[2]);
 
   // Sizes of what was served.
   const wasm = fs.readdirSync(dist).find((f) => f.endsWith('.wasm'));

@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Runs every check and test: fmt, clippy (-D warnings, native and wasm32), the native test suite
-# (release), then
-# the web build (Trunk, wasm32) and the browser test in headless Chromium. Installs what the
-# web steps need when missing (scripts/web-tools.sh).
+# (release), then the web build (Trunk, wasm32) and the browser test in headless Chromium.
+# Installs what the web steps need when missing (scripts/web-tools.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then

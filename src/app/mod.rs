@@ -191,6 +191,7 @@ pub struct NeuroHjrApp {
     meters: Meters,
     ready_logged: bool,
     last_url: String,
+    url_at: f64,
 }
 
 /// Installs the embedded fonts (eframe's `default_fonts` feature cannot be resolved here, see
@@ -269,9 +270,11 @@ impl NeuroHjrApp {
         let req = parse_url(&query, &fragment);
         let mut message = None;
         let mut from_url = false;
+        let mut source = "default";
         let state = match req.state {
             Some(Ok(s)) => {
                 from_url = true;
+                source = "url";
                 s
             }
             Some(Err(e)) => {
@@ -283,8 +286,19 @@ impl NeuroHjrApp {
                 });
                 SharedState::default()
             }
-            None => stored_state.unwrap_or_default(),
+            None => match stored_state {
+                Some(s) => {
+                    source = "storage";
+                    s
+                }
+                None => SharedState::default(),
+            },
         };
+        log_line(&format!(
+            "state {source} obstacles={} scenario={}",
+            state.scenario.obstacles.len(),
+            state.scenario.content_hash()
+        ));
         // Weights from storage are kept only for the world they were trained on.
         let weights = stored_weights
             .filter(|w| !from_url || w.scenario_hash == state.scenario.content_hash())
@@ -332,6 +346,7 @@ impl NeuroHjrApp {
             },
             ready_logged: false,
             last_url: String::new(),
+            url_at: 0.0,
         };
         if app.weights.is_none() {
             app.layer = Layer::VTrue;
@@ -764,13 +779,14 @@ impl NeuroHjrApp {
         }
     }
 
+    /// Puts the state into the page URL when it changed; returns the URL to share.
     fn share_url(&mut self) -> String {
         let frag = format!("s={}", self.state.encode());
         if frag != self.last_url {
             self.last_url.clone_from(&frag);
             platform::set_fragment(&frag)
         } else {
-            platform::set_fragment(&frag)
+            platform::current_url(&frag)
         }
     }
 
@@ -895,19 +911,24 @@ impl NeuroHjrApp {
     }
 
     /// Keyboard shortcuts (when no text field has focus): Space trains or pauses, R runs the
-    /// controllers, P plays or pauses the rollout, M starts a Monte Carlo.
+    /// controllers, P plays or pauses the rollout, M starts a Monte Carlo, S saves a PNG of the
+    /// world view.
     fn shortcuts(&mut self, ctx: &egui::Context) {
         if ctx.egui_wants_keyboard_input() {
             return;
         }
-        let (space, r, p, m) = ctx.input(|i| {
+        let (space, r, p, m, save) = ctx.input(|i| {
             (
                 i.key_pressed(egui::Key::Space),
                 i.key_pressed(egui::Key::R),
                 i.key_pressed(egui::Key::P),
                 i.key_pressed(egui::Key::M),
+                i.key_pressed(egui::Key::S),
             )
         });
+        if save {
+            self.export_png(ctx);
+        }
         if space {
             if self.training {
                 self.training = false;
@@ -996,6 +1017,13 @@ impl NeuroHjrApp {
         self.update_fields();
         self.finish_png(ctx);
         self.frame_bookkeeping(ctx);
+        // The URL follows the state (twice a second at most, not during a drag), so that the
+        // address bar is always a link to what is shown.
+        let now = self.meters.now();
+        if self.ready_logged && !self.view.dragging() && now - self.url_at > 0.5 {
+            self.url_at = now;
+            self.share_url();
+        }
     }
 
     /// Draws the whole app into `ui` and handles its input. What eframe calls `ui`; public for

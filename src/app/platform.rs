@@ -45,6 +45,15 @@ pub fn set_fragment(fragment: &str) -> String {
     format!("#{fragment}")
 }
 
+/// The page's full URL (the browser), or `#fragment` natively.
+pub fn current_url(fragment: &str) -> String {
+    #[cfg(target_arch = "wasm32")]
+    if let Some(href) = web_sys::window().and_then(|w| w.location().href().ok()) {
+        return href;
+    }
+    format!("#{fragment}")
+}
+
 /// Offers `bytes` to the user as a file: a download in the browser, a file in the working
 /// directory natively. Returns what happened, for the status line.
 pub fn save_file(name: &str, mime: &str, bytes: &[u8]) -> Result<String, String> {

@@ -53,6 +53,13 @@ impl Default for ViewState {
     }
 }
 
+impl ViewState {
+    /// Whether something is being dragged (the world is not committed until release).
+    pub fn dragging(&self) -> bool {
+        self.drag.is_some()
+    }
+}
+
 /// World ↔ screen mapping for one frame.
 #[derive(Clone, Copy)]
 struct Xf {

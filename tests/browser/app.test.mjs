@@ -183,6 +183,28 @@ try {
   const shot2 = path.join(outDir, 'run.png');
   await page.screenshot({ path: shot2 });
   results.screenshot_run = checkScreenshot(shot2, 'run');
+  // Save PNG (key S): a download of a non-blank PNG of the world view.
+  const download = page.waitForEvent('download', { timeout: 30000 });
+  await page.keyboard.press('KeyS');
+  const dl = await download;
+  const pngFile = path.join(outDir, 'export.png');
+  await dl.saveAs(pngFile);
+  if (dl.suggestedFilename() !== 'neurohjr-view.png') fail(`download named ${dl.suggestedFilename()}`);
+  results.export_png = checkScreenshot(pngFile, 'exported PNG');
+
+  // The address bar follows the state: it carries the moved obstacle.
+  const hash = await page.evaluate(() => location.hash);
+  const shared = JSON.parse(Buffer.from(hash.replace(/^#s=/, ''), 'base64url').toString());
+  const o0 = shared.scenario.obstacles[0];
+  if (Math.abs(o0[0] - 24) > 0.6 || Math.abs(o0[1] - 20) > 0.6) fail(`URL state has obstacle 0 at ${o0}`);
+  if (!(await page.evaluate(() => location.search)).includes('autotrain=1')) fail('query lost');
+
+  // Persistence: the page without a link restores the edited world from storage (and
+  // autotrain works without a shared state too).
+  const before = lines.length;
+  await page.goto(`${base}/index.html?autotrain=1`);
+  const st = await waitFor((t) => t.startsWith('neurohjr: state ') && lines.findIndex((l) => l.text === t) >= before, 'state line after reload', 60000);
+  if (!st.text.startsWith('neurohjr: state storage obstacles=2 ')) fail(`not restored from storage: ${st.text}`);
   if (errors.length) fail(`console errors: ${errors.join(' | ')}`);
 
   // A hostile link: garbage payload. The app must start with the default scenario, say why,

@@ -354,9 +354,11 @@ fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
             Some(Drag::Goal) if s.goal != app.view.drag_from => {
                 Some(format!("move goal to {}", fmt_point(s.goal)))
             }
-            Some(Drag::Obstacle(i)) if s.obstacles.get(i) != Some(&app.view.drag_from) => Some(
-                format!("move obstacle {i} to {}", fmt_point(s.obstacles[i])),
-            ),
+            Some(Drag::Obstacle(i)) => s
+                .obstacles
+                .get(i)
+                .filter(|o| **o != app.view.drag_from)
+                .map(|o| format!("move obstacle {i} to {}", fmt_point(*o))),
             _ => None,
         };
         if let Some(what) = what {

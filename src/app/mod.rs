@@ -170,7 +170,6 @@ pub struct NeuroHjrApp {
     layer: Layer,
     show_contour: bool,
     show_arrows: bool,
-    show_samples_disc: bool,
     runs: Vec<(Ctrl, RunRecord)>,
     run_enabled: [bool; 3],
     hjr_method: Method,
@@ -269,11 +268,9 @@ impl NeuroHjrApp {
     ) -> Self {
         let req = parse_url(&query, &fragment);
         let mut message = None;
-        let mut from_url = false;
         let mut source = "default";
         let state = match req.state {
             Some(Ok(s)) => {
-                from_url = true;
                 source = "url";
                 s
             }
@@ -301,7 +298,7 @@ impl NeuroHjrApp {
         ));
         // Weights from storage are kept only for the world they were trained on.
         let weights = stored_weights
-            .filter(|w| !from_url || w.scenario_hash == state.scenario.content_hash())
+            .filter(|w| source != "url" || w.scenario_hash == state.scenario.content_hash())
             .filter(|w| w.validate().is_ok());
         let json_text = state.scenario.to_json();
         let mut app = Self {
@@ -318,7 +315,6 @@ impl NeuroHjrApp {
             layer: Layer::VNet,
             show_contour: true,
             show_arrows: false,
-            show_samples_disc: true,
             runs: Vec::new(),
             run_enabled: [true, true, false],
             hjr_method: Method::Sweep,
@@ -566,14 +562,14 @@ impl NeuroHjrApp {
             self.fields.v_true = vt;
             match &self.weights {
                 Some(w) => {
-                    let (v, u) = w.field(&grid);
+                    let (values, u) = w.field(&grid);
                     let vg = ValueGrid {
                         grid,
-                        values: v.clone(),
+                        values,
                         work: 0,
                     };
                     self.fields.contour = vg.contour(0.0);
-                    self.fields.v_net = v;
+                    self.fields.v_net = vg.values;
                     self.fields.u_net = u;
                 }
                 None => {
@@ -600,48 +596,51 @@ impl NeuroHjrApp {
         }
     }
 
-    /// The heatmap texture for the chosen layer (built when its inputs changed).
+    /// The heatmap texture for the chosen layer (built only when its inputs changed).
     fn heat_texture(&mut self, ctx: &egui::Context) -> Option<egui::TextureId> {
-        let (values, nx): (Vec<f64>, usize) = match self.layer {
-            Layer::None => return None,
-            Layer::VNet if self.fields.v_net.is_empty() => return None,
-            Layer::VNet => (self.fields.v_net.clone(), self.fields.n),
-            Layer::VTrue => (self.fields.v_true.clone(), self.fields.n),
-            Layer::Error if self.fields.v_net.is_empty() => return None,
-            Layer::Error => (
-                self.fields
-                    .v_net
-                    .iter()
-                    .zip(&self.fields.v_true)
-                    .map(|(a, b)| (a - b).abs())
-                    .collect(),
-                self.fields.n,
-            ),
-            Layer::GridT => {
-                let (_, g) = self.fields.grid_t.as_ref()?;
-                (g.values.clone(), g.grid.nx)
-            }
+        let f = &self.fields;
+        let available = match self.layer {
+            Layer::None => false,
+            Layer::VNet | Layer::Error => !f.v_net.is_empty(),
+            Layer::VTrue => true,
+            Layer::GridT => f.grid_t.is_some(),
         };
-        let key = (
-            self.layer,
-            self.scenario_version,
-            self.weights_version,
-            self.fields.n,
-        );
-        if self.fields.texture_key != Some(key) || self.fields.texture.is_none() {
+        if !available {
+            return None;
+        }
+        let key = (self.layer, self.scenario_version, self.weights_version, f.n);
+        if f.texture_key != Some(key) || f.texture.is_none() {
+            let (values, nx): (Vec<f64>, usize) = match self.layer {
+                Layer::Error => (
+                    f.v_net
+                        .iter()
+                        .zip(&f.v_true)
+                        .map(|(a, b)| (a - b).abs())
+                        .collect(),
+                    f.n,
+                ),
+                Layer::GridT => match &f.grid_t {
+                    Some((_, g)) => (g.values.clone(), g.grid.nx),
+                    None => return None,
+                },
+                Layer::VTrue => (f.v_true.clone(), f.n),
+                _ => (f.v_net.clone(), f.n),
+            };
             // Signed layers share V_true's symmetric range, so colours stay put while training.
-            self.fields.range = if self.layer.diverging() {
-                heat::range_of(Layer::VTrue, &self.fields.v_true)
+            let range = if self.layer.diverging() {
+                heat::range_of(Layer::VTrue, &f.v_true)
             } else {
                 heat::range_of(self.layer, &values)
             };
-            let img = heat::image(self.layer, &values, nx, nx, self.fields.range);
+            let img = heat::image(self.layer, &values, nx, nx, range);
             let opts = egui::TextureOptions::LINEAR;
-            match self.fields.texture.as_mut() {
+            let f = &mut self.fields;
+            f.range = range;
+            match f.texture.as_mut() {
                 Some(t) => t.set(img, opts),
-                None => self.fields.texture = Some(ctx.load_texture("heatmap", img, opts)),
+                None => f.texture = Some(ctx.load_texture("heatmap", img, opts)),
             }
-            self.fields.texture_key = Some(key);
+            f.texture_key = Some(key);
         }
         self.fields.texture.as_ref().map(egui::TextureHandle::id)
     }

@@ -206,7 +206,6 @@ fn layer_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         });
     ui.checkbox(&mut app.show_contour, "V_nn = 0 contour");
     ui.checkbox(&mut app.show_arrows, "learned control field");
-    let _ = app.show_samples_disc;
 }
 
 fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {

@@ -202,31 +202,25 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
             painter.circle_stroke(c, xf.len(rd) + 2.0, Stroke::new(2.0, Color32::YELLOW));
         }
     }
-    painter.circle(
+    marker(
+        &painter,
         xf.to_screen(s.goal),
         xf.len(s.goal_radius).max(4.0),
-        Color32::from_rgb(40, 170, 60),
-        Stroke::new(1.5, Color32::from_rgb(10, 90, 20)),
-    );
-    painter.text(
-        xf.to_screen(s.goal) + Vec2::new(8.0, -8.0),
-        Align2::LEFT_BOTTOM,
+        [
+            Color32::from_rgb(40, 170, 60),
+            Color32::from_rgb(10, 90, 20),
+        ],
         "goal",
-        FontId::proportional(12.0),
-        Color32::from_rgb(10, 90, 20),
     );
-    painter.circle(
+    marker(
+        &painter,
         xf.to_screen(s.start),
         5.0,
-        Color32::from_rgb(40, 90, 220),
-        Stroke::new(1.5, Color32::from_rgb(10, 30, 120)),
-    );
-    painter.text(
-        xf.to_screen(s.start) + Vec2::new(8.0, -8.0),
-        Align2::LEFT_BOTTOM,
+        [
+            Color32::from_rgb(40, 90, 220),
+            Color32::from_rgb(10, 30, 120),
+        ],
         "start",
-        FontId::proportional(12.0),
-        Color32::from_rgb(10, 30, 120),
     );
 
     // Trajectories, coloured by the active mode; vehicles at the playhead with their sensor.
@@ -267,6 +261,18 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
     );
     legend(ui, area);
     hover(app, ui, &resp, xf);
+}
+
+/// A labelled disc (start, goal): `colors` are the fill and the outline/label colour.
+fn marker(painter: &egui::Painter, c: Pos2, radius: f32, colors: [Color32; 2], label: &str) {
+    painter.circle(c, radius, colors[0], Stroke::new(1.5, colors[1]));
+    painter.text(
+        c + Vec2::new(8.0, -8.0),
+        Align2::LEFT_BOTTOM,
+        label,
+        FontId::proportional(12.0),
+        colors[1],
+    );
 }
 
 fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
@@ -484,13 +490,14 @@ fn hover(app: &NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
         return;
     }
     let clip = super::train_config(&app.state).sampling.value_clip;
+    let vt = v_true(wp, s, clip);
     let mut tip = format!("x {:.2} m, y {:.2} m", wp[0], wp[1]);
-    tip.push_str(&format!("\nV_true {:.3}", v_true(wp, s, clip)));
+    tip.push_str(&format!("\nV_true {vt:.3}"));
     if let Some(w) = &app.weights {
         let (u, v) = w.eval(wp);
         tip.push_str(&format!(
             "\nV_nn {v:.3}   |ΔV| {:.3}\nu_nn ({:.2}, {:.2})",
-            (v - v_true(wp, s, clip)).abs(),
+            (v - vt).abs(),
             u[0],
             u[1]
         ));

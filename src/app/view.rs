@@ -502,7 +502,13 @@ fn hover(app: &NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
             u[1]
         ));
     }
-    if let Some((_, g)) = &app.fields.grid_t {
+    // Only a solve of the world as it is now (the T layer refreshes it; edits make it stale).
+    if let Some((_, g)) = app
+        .fields
+        .grid_t
+        .as_ref()
+        .filter(|(v, _)| *v == app.scenario_version)
+    {
         let t = g.interpolate(wp);
         if t.is_finite() {
             tip.push_str(&format!("\nT {t:.2} s"));

@@ -174,6 +174,8 @@ pub struct NeuroHjrApp {
     run_enabled: [bool; 3],
     hjr_method: Method,
     latency_measured: bool,
+    /// NeuroHJR's one-step safety check (`NeuroHjrSettings::shield`); off shows the network alone.
+    shield: bool,
     playhead: f64,
     playing: bool,
     speed: f64,
@@ -319,6 +321,7 @@ impl NeuroHjrApp {
             run_enabled: [true, true, false],
             hjr_method: Method::Sweep,
             latency_measured: false,
+            shield: true,
             playhead: 0.0,
             playing: false,
             speed: 4.0,
@@ -374,7 +377,9 @@ impl NeuroHjrApp {
     fn refuse(&mut self, text: impl Into<String>) {
         let text = text.into();
         if self.message.as_ref().is_none_or(|m| m.text != text) {
-            log_line(&format!("refused {text}"));
+            // One "refused" in the log line, whether or not the message starts with it.
+            let why = text.strip_prefix("refused: ").unwrap_or(&text);
+            log_line(&format!("refused {why}"));
         }
         self.message = Some(Message {
             text,
@@ -664,7 +669,10 @@ impl NeuroHjrApp {
             Ctrl::NeuroHjr => self.weights.as_ref().map(|w| {
                 Box::new(NeuroHjrController::new(
                     w.clone(),
-                    NeuroHjrSettings::default(),
+                    NeuroHjrSettings {
+                        shield: self.shield,
+                        ..NeuroHjrSettings::default()
+                    },
                     d,
                 )) as Box<dyn Controller>
             }),

@@ -390,6 +390,12 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         ui.checkbox(&mut app.latency_measured, "hold while computing")
             .on_hover_text("measured latency: the vehicle waits while a controller computes");
     });
+    ui.checkbox(&mut app.shield, "NeuroHJR safety check")
+        .on_hover_text(
+            "one-step check against the sensed obstacles, as the grid policy makes: a command that \
+         would enter an unsafe disc is replaced by the nearest safe direction (green on the \
+         path). Off: the network alone.",
+        );
     ui.horizontal(|ui| {
         if ui.button("Run").clicked() {
             app.run_all();
@@ -421,6 +427,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 "length m",
                 "clear. m",
                 "coll.",
+                "vetoed",
                 "compute s",
             ] {
                 ui.strong(h);
@@ -434,6 +441,8 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.label(format!("{:.1}", m.path_length_m));
                 ui.label(format!("{:.2}", m.min_clearance_m));
                 ui.label(if m.collided { "1" } else { "0" });
+                ui.label(m.shielded_steps.to_string())
+                    .on_hover_text("steps the safety check replaced");
                 ui.label(format!("{:.3}", m.compute_s));
                 ui.end_row();
             }

@@ -92,6 +92,7 @@ fn mode_color(m: Mode) -> Color32 {
     match m {
         Mode::Straight => Color32::from_rgb(60, 110, 210),
         Mode::Neural => Color32::from_rgb(200, 40, 160),
+        Mode::Shield => Color32::from_rgb(20, 170, 90),
         Mode::Hjr => Color32::from_rgb(235, 130, 0),
         Mode::Hold => Color32::from_rgb(220, 30, 30),
     }
@@ -459,6 +460,7 @@ fn legend(ui: &Ui, area: Rect) {
     for (m, name) in [
         (Mode::Straight, "straight line"),
         (Mode::Neural, "NeuroHJR control"),
+        (Mode::Shield, "NeuroHJR vetoed by the safety check"),
         (Mode::Hjr, "grid HJR control"),
     ] {
         let p = pos2(area.left() + 8.0, y + 5.0);

@@ -1,7 +1,8 @@
 //! The NeuroHJR switching controller: straight line, network control near sensed obstacles.
 
 use super::PinnWeights;
-use crate::dynamics::{BoxDynamics, segment_unsafe_distance};
+use crate::dynamics::{BoxDynamics, segment_unsafe_distance, unsafe_distance};
+use crate::scenario::Point;
 use crate::sim::controllers::straight_control;
 use crate::sim::{ControlOutput, Controller, Mode, Observation};
 
@@ -28,9 +29,17 @@ pub struct NeuroHjrSettings {
     pub full_speed: bool,
     /// Where the avoidance command comes from. Default the control head.
     pub source: ControlSource,
-    /// Width of the learned-value safety filter, m of V (0 turns it off). Default 0.5.
+    /// Width of the learned-value safety filter, m of V (0 turns it off). Default 1.0.
     pub filter_band: f64,
+    /// One-step safety check against the sensed obstacles, the same check the grid policy makes:
+    /// where the network's command would step into a sensed unsafe disc (or deeper into one),
+    /// the safe direction of [`SHIELD_DIRECTIONS`] closest to it is driven instead, and the step
+    /// is recorded as [`Mode::Shield`]. Default true; false shows the network alone.
+    pub shield: bool,
 }
+
+/// Directions the safety check chooses from (evenly spaced, at the full box speed).
+pub const SHIELD_DIRECTIONS: usize = 32;
 
 impl Default for NeuroHjrSettings {
     fn default() -> Self {
@@ -38,8 +47,9 @@ impl Default for NeuroHjrSettings {
             switch_margin: 0.3,
             resume_margin: 0.3,
             full_speed: true,
-            filter_band: 0.5,
+            filter_band: 1.0,
             source: ControlSource::Head,
+            shield: true,
         }
     }
 }
@@ -83,10 +93,15 @@ impl NeuroHjrController {
         }
     }
 
-    /// The learned-value safety filter: within `filter_band` of the learned boundary V = 0, the
-    /// component of a command into lower V (u·∇V < 0) is removed (where that leaves little, the
-    /// tangent, the same way round for the whole contact); below half the band the command is
-    /// pushed out along ∇V.
+    /// The learned-value safety filter. Within `filter_band` of the learned boundary V = 0 the
+    /// command is replaced by the tangent of the learned level set (u ⟂ ∇V, the condition L_PDE
+    /// trains the control head towards), at the command's speed and always the same way round for
+    /// the whole avoidance: the way that pointed to the goal at the first contact. Below half the
+    /// band it is also pushed out along ∇V.
+    ///
+    /// Measured alternative (not kept, `docs/method.md`): removing only the command's component
+    /// into lower V lets the vehicle converge on the point where the control head's tangential
+    /// part changes sign, and it stalls there.
     fn filter(
         &mut self,
         u: [f64; 2],
@@ -98,36 +113,64 @@ impl NeuroHjrController {
         let band = self.settings.filter_band;
         let gn = (g[0] * g[0] + g[1] * g[1]).sqrt();
         if band <= 0.0 || v >= band || gn < 1e-9 {
-            // Out of contact: the next contact chooses its side afresh.
-            self.side = None;
             return u;
         }
         let n = [g[0] / gn, g[1] / gn];
-        let inward = u[0] * n[0] + u[1] * n[1];
-        let mut w = u;
-        if inward < 0.0 {
-            // Remove the component into lower V: slide along the level set.
-            w = [u[0] - inward * n[0], u[1] - inward * n[1]];
-            if w[0].hypot(w[1]) < 0.3 * u[0].hypot(u[1]) {
-                // Nearly head-on: take the tangent, the same way round for this contact (the
-                // side that first pointed to the goal), or the command flips between steps.
-                let t = [-n[1], n[0]];
-                let side = *self.side.get_or_insert_with(|| {
-                    let r = [goal[0] - p[0], goal[1] - p[1]];
-                    if t[0] * r[0] + t[1] * r[1] >= 0.0 {
-                        1.0
-                    } else {
-                        -1.0
-                    }
-                });
-                w = [side * t[0], side * t[1]];
+        let t = [-n[1], n[0]];
+        let side = *self.side.get_or_insert_with(|| {
+            let r = [goal[0] - p[0], goal[1] - p[1]];
+            if t[0] * r[0] + t[1] * r[1] >= 0.0 {
+                1.0
+            } else {
+                -1.0
             }
-        }
+        });
+        let speed = u[0].hypot(u[1]);
+        let mut w = [side * t[0] * speed, side * t[1] * speed];
         if v < 0.5 * band {
             let k = (0.5 * band - v) / (0.5 * band);
             w = [w[0] + k * n[0], w[1] + k * n[1]];
         }
         w
+    }
+}
+
+impl NeuroHjrController {
+    /// The one-step safety check: `u` if its step from `p` keeps out of the sensed unsafe discs
+    /// (or, from inside one, gets no deeper), else the closest safe direction of
+    /// [`SHIELD_DIRECTIONS`] at the full box speed, else a stop. The flag says whether `u` was
+    /// replaced.
+    fn shield(&self, p: Point, u: Point, known: &[Point], rd: f64) -> (Point, bool) {
+        let here = unsafe_distance(p, known, rd);
+        let safe = |u: Point| {
+            let q = self.dynamics.step(p, u);
+            if here >= 0.0 {
+                segment_unsafe_distance(p, q, known, rd) >= 0.0
+            } else {
+                unsafe_distance(q, known, rd) > here
+            }
+        };
+        if safe(u) {
+            return (u, false);
+        }
+        let un = u[0].hypot(u[1]).max(1e-12);
+        let mut best: Option<(f64, Point)> = None;
+        for k in 0..SHIELD_DIRECTIONS {
+            let a = std::f64::consts::TAU * k as f64 / SHIELD_DIRECTIONS as f64;
+            let c = self.full_speed_always([a.cos(), a.sin()]);
+            let score = (c[0] * u[0] + c[1] * u[1]) / (c[0].hypot(c[1]) * un);
+            if safe(c) && best.is_none_or(|(b, _)| score > b) {
+                best = Some((score, c));
+            }
+        }
+        (best.map_or([0.0, 0.0], |(_, c)| c), true)
+    }
+
+    /// `u` scaled along its direction to |u|∞ = u_max.
+    fn full_speed_always(&self, u: Point) -> Point {
+        let linf = u[0].abs().max(u[1].abs()).max(1e-12);
+        let k = self.dynamics.u_max / linf;
+        [u[0] * k, u[1] * k]
     }
 }
 
@@ -167,9 +210,14 @@ impl Controller for NeuroHjrController {
             let u = self.full_speed(base);
             let filtered = self.filter(u, v, g, p, obs.map.goal);
             let u = self.full_speed(filtered);
+            let (u, vetoed) = if self.settings.shield {
+                self.shield(p, u, known, rd)
+            } else {
+                (u, false)
+            };
             ControlOutput {
                 u,
-                mode: Mode::Neural,
+                mode: if vetoed { Mode::Shield } else { Mode::Neural },
                 replanned: false,
                 work: 1,
                 unreachable: false,

@@ -155,6 +155,12 @@ pub struct VerifyRow {
     pub upper_bound: f64,
     /// β.
     pub beta: f64,
+    /// Whether the controller's one-step safety check was on (false: the network alone).
+    #[serde(default)]
+    pub shield: bool,
+    /// Steps the safety check replaced, over all K rollouts.
+    #[serde(default)]
+    pub shielded_steps: usize,
 }
 
 /// Training cost of one network (offline compute, reported, never hidden).
@@ -278,7 +284,11 @@ fn salt(name: &str) -> u64 {
         .fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(u64::from(b)))
 }
 
-/// Runs `runs` perturbed pairs (NeuroHJR, conventional HJR) on `s` with sensor radius `rho`.
+/// The Monte Carlo's methods: NeuroHJR (with its one-step safety check, the default), the same
+/// network without the check, and conventional HJR.
+pub const METHODS: [&str; 3] = ["neurohjr", "neurohjr-alone", "hjr"];
+
+/// Runs `runs` perturbed triples (the [`METHODS`]) on `s` with sensor radius `rho`.
 fn monte_carlo(
     name: &str,
     s: &Scenario,
@@ -291,12 +301,15 @@ fn monte_carlo(
     let rows = par_map(&idx, |&k| {
         let (start, sensed) = perturbation(s, cfg, salt(name), k);
         let mut out = Vec::with_capacity(2);
-        for method in ["neurohjr", "hjr"] {
+        for method in METHODS {
             let (mut ctrl, per_unit): (Box<dyn Controller>, f64) = match method {
-                "neurohjr" => (
+                "neurohjr" | "neurohjr-alone" => (
                     Box::new(NeuroHjrController::new(
                         w.clone(),
-                        NeuroHjrSettings::default(),
+                        NeuroHjrSettings {
+                            shield: method == "neurohjr",
+                            ..NeuroHjrSettings::default()
+                        },
                         Default::default(),
                     )),
                     consts.1,
@@ -386,8 +399,15 @@ pub fn accuracy(name: &str, s: &Scenario, w: &PinnWeights, nodes: usize, clip: f
     }
 }
 
-/// Rolls out NeuroHJR from `k` uniform safe starts and bounds the violation rate.
-pub fn verify(name: &str, s: &Scenario, w: &PinnWeights, cfg: &ReproduceConfig) -> VerifyRow {
+/// Rolls out NeuroHJR from `k` uniform safe starts and bounds the violation rate, with its
+/// one-step safety check on or off (`shield`; off verifies the network alone).
+pub fn verify(
+    name: &str,
+    s: &Scenario,
+    w: &PinnWeights,
+    cfg: &ReproduceConfig,
+    shield: bool,
+) -> VerifyRow {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ salt(name) ^ 0xabcd);
     let rd = s.unsafe_radius();
     let mut starts = Vec::with_capacity(cfg.verify_k);
@@ -402,14 +422,17 @@ pub fn verify(name: &str, s: &Scenario, w: &PinnWeights, cfg: &ReproduceConfig) 
         }
     }
     let results = par_map(&starts, |p| {
-        let mut c =
-            NeuroHjrController::new(w.clone(), NeuroHjrSettings::default(), Default::default());
+        let settings = NeuroHjrSettings {
+            shield,
+            ..Default::default()
+        };
+        let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
         let rc = RolloutConfig {
             sensor_range: cfg.sensor_radius,
             ..Default::default()
         };
         let m = rollout(s, *p, None, &mut c, &rc).metrics;
-        (m.violated, m.reached)
+        (m.violated, m.reached, m.shielded_steps)
     });
     let violations = results.iter().filter(|r| r.0).count();
     VerifyRow {
@@ -419,6 +442,8 @@ pub fn verify(name: &str, s: &Scenario, w: &PinnWeights, cfg: &ReproduceConfig) 
         reached: results.iter().filter(|r| r.1).count(),
         upper_bound: clopper_pearson_upper(violations, cfg.verify_k, cfg.beta),
         beta: cfg.beta,
+        shield,
+        shielded_steps: results.iter().map(|r| r.2).sum(),
     }
 }
 
@@ -476,7 +501,9 @@ pub fn reproduce(
             cfg.accuracy_nodes,
             train.sampling.value_clip,
         ));
-        verification.push(verify(name, s, w, cfg));
+        for shield in [false, true] {
+            verification.push(verify(name, s, w, cfg, shield));
+        }
     }
     progress("done", 1.0);
     Ok(Report {

@@ -115,6 +115,15 @@ fn path(
                 .map(|t| Circle::new((t.p[0], t.p[1]), 2, RGBColor(200, 0, 160).filled())),
         )
         .map_err(e)?;
+    // Steps where the safety check vetoed the network's command, marked apart.
+    chart
+        .draw_series(
+            trace
+                .iter()
+                .filter(|t| t.mode == Mode::Shield)
+                .map(|t| Circle::new((t.p[0], t.p[1]), 3, RGBColor(20, 170, 90).filled())),
+        )
+        .map_err(e)?;
     Ok(())
 }
 
@@ -165,7 +174,7 @@ pub fn write_all(
                 &mut chart,
                 &nn.trace,
                 RGBColor(20, 80, 220),
-                "NeuroHJR (dots: network)",
+                "NeuroHJR (dots: network; green: safety check)",
             )?;
             legend(&mut chart)?;
             area.present().map_err(e)?;

@@ -215,7 +215,7 @@ pub fn tables(r: &Report) -> Tables {
     });
     let mut rows = Vec::new();
     for scen in names {
-        for method in ["neurohjr", "hjr"] {
+        for method in super::METHODS {
             let x = select(r, scen, method, rho);
             let count = |f: fn(&RunRow) -> bool| x.iter().filter(|r| f(r)).count().to_string();
             let minc = x
@@ -224,6 +224,11 @@ pub fn tables(r: &Report) -> Tables {
                 .fold(f64::INFINITY, f64::min);
             let compute = mean_std(&x.iter().map(|r| r.metrics.compute_s).collect::<Vec<_>>());
             let hold = mean_std(&x.iter().map(|r| r.metrics.hold_s).collect::<Vec<_>>());
+            let vetoed = mean_std(
+                &x.iter()
+                    .map(|r| r.metrics.shielded_steps as f64)
+                    .collect::<Vec<_>>(),
+            );
             rows.push(vec![
                 scen.to_string(),
                 method.to_string(),
@@ -235,6 +240,7 @@ pub fn tables(r: &Report) -> Tables {
                 format!("{minc:.3}"),
                 compute.map_or("–".into(), |(m, _)| format!("{m:.4}")),
                 hold.map_or("–".into(), |(m, _)| format!("{m:.3}")),
+                vetoed.map_or("–".into(), |(m, _)| format!("{m:.1}")),
             ]);
         }
     }
@@ -252,6 +258,7 @@ pub fn tables(r: &Report) -> Tables {
             "min clearance m",
             "mean compute s",
             "mean hold s",
+            "mean vetoed steps",
         ]
         .map(String::from)
         .to_vec(),
@@ -291,6 +298,7 @@ pub fn tables(r: &Report) -> Tables {
         title: "Verification: NeuroHJR from uniform safe starts".into(),
         header: [
             "scenario",
+            "safety check",
             "K",
             "violations",
             "reached",
@@ -306,6 +314,11 @@ pub fn tables(r: &Report) -> Tables {
             .map(|v| {
                 vec![
                     v.scenario.clone(),
+                    if v.shield {
+                        format!("on ({} steps vetoed)", v.shielded_steps)
+                    } else {
+                        "off (network alone)".to_string()
+                    },
                     v.k.to_string(),
                     v.violations.to_string(),
                     v.reached.to_string(),

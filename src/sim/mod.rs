@@ -20,6 +20,9 @@ pub enum Mode {
     Straight,
     /// NeuroHJR network control (avoidance).
     Neural,
+    /// NeuroHJR's command vetoed by the one-step safety check against the sensed obstacles (the
+    /// check the grid policy also makes); the nearest safe direction was driven instead.
+    Shield,
     /// Grid HJR optimal control.
     Hjr,
     /// Holding still while a plan is computed (latency model).

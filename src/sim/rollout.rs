@@ -79,6 +79,9 @@ pub struct Metrics {
     pub hold_s: f64,
     /// Number of replans.
     pub replans: usize,
+    /// Steps whose command the controller's own safety check replaced ([`Mode::Shield`]).
+    #[serde(default)]
+    pub shielded_steps: usize,
     /// Why the run ended, when the goal was not reached.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<Reason>,
@@ -139,6 +142,7 @@ pub fn rollout(
         compute_s: 0.0,
         hold_s: 0.0,
         replans: 0,
+        shielded_steps: 0,
         reason: None,
     };
     let mut trace = vec![TraceStep {
@@ -172,6 +176,9 @@ pub fn rollout(
         }
         if out.replanned {
             m.replans += 1;
+        }
+        if out.mode == Mode::Shield {
+            m.shielded_steps += 1;
         }
         // Computing a plan (or a network evaluation) stalls the vehicle under a latency model.
         if out.replanned || out.work > 0 {

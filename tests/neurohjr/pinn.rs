@@ -1,4 +1,5 @@
 //! The PINN: tangent gradients against finite differences, losses, training, save/load.
+use rayon::prelude::*;
 
 use burn::tensor::{Device, Tensor, TensorData};
 use neurohjr::pinn::*;
@@ -234,33 +235,64 @@ fn sampling_follows_its_distribution() {
 }
 
 #[test]
-fn interactive_policy_avoids_on_scenario_1() {
-    // Regression guard for the interactive preset on scenario-1, where it reaches the goal with
-    // no collision and no violation (measured 41.6 s, clearance 0.31 m). Scenarios 2 and 3 are
-    // not yet passed (see docs/method.md): this is not the full criterion.
-    use neurohjr::sim::{RolloutConfig, rollout};
+fn interactive_policy_reaches_the_three_builtins() {
+    // The criterion: the interactive preset's policy reaches the goal on the three
+    // built-in scenarios with no collision, here also with no unsafe-disc violation, both with
+    // the one-step safety check (the default) and with the network alone (measured 41.2 / 65.7 /
+    // 46.2 s, clearance 0.24 / 0.10 / 0.25 m, the check never firing on these runs).
+    use neurohjr::sim::{Mode, RolloutConfig, rollout};
+    let results: Vec<_> = ["scenario-1", "scenario-2", "scenario-3"]
+        .into_par_iter()
+        .map(|name| {
+            let s = Scenario::builtin(name).unwrap();
+            let mut t = Trainer::new(&s, TrainConfig::preset(Preset::Interactive), None).unwrap();
+            t.step(1500);
+            let w = t.weights().unwrap();
+            [true, false].map(|shield| {
+                let settings = NeuroHjrSettings {
+                    shield,
+                    ..NeuroHjrSettings::default()
+                };
+                let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
+                let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
+                (name, shield, rec)
+            })
+        })
+        .collect();
+    for (name, shield, rec) in results.into_iter().flatten() {
+        let m = &rec.metrics;
+        println!("{name} shield {shield}: {m:?}");
+        assert!(
+            m.reached && !m.collided && !m.violated,
+            "{name} shield {shield}: {m:?}"
+        );
+        let modes = |mode| rec.trace.iter().any(|t| t.mode == mode);
+        assert!(modes(Mode::Neural), "{name}: never switched");
+        assert!(modes(Mode::Straight), "{name}");
+        assert!(shield || m.shielded_steps == 0);
+    }
+}
+
+#[test]
+fn safety_check_keeps_an_untrained_network_out_of_the_sensed_discs() {
+    // An untrained network cannot avoid anything; the one-step check must still keep every step
+    // out of the (exactly sensed) unsafe discs, and count the steps it replaced.
+    use neurohjr::sim::{Mode, RolloutConfig, rollout};
     let s = Scenario::builtin("scenario-1").unwrap();
-    let mut t = Trainer::new(&s, TrainConfig::preset(Preset::Interactive), None).unwrap();
-    t.step(1500);
-    let mut c = NeuroHjrController::new(
-        t.weights().unwrap(),
-        NeuroHjrSettings::default(),
-        Default::default(),
-    );
-    let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
+    let t = Trainer::new(&s, TrainConfig::preset(Preset::Interactive), None).unwrap();
+    let w = t.weights().unwrap();
+    let mut c = NeuroHjrController::new(w, NeuroHjrSettings::default(), Default::default());
+    let rc = RolloutConfig {
+        max_time: 120.0,
+        ..Default::default()
+    };
+    let rec = rollout(&s, s.start, None, &mut c, &rc);
     let m = &rec.metrics;
     println!("{m:?}");
-    assert!(m.reached && !m.collided && !m.violated, "{m:?}");
-    assert!(
-        rec.trace
-            .iter()
-            .any(|t| t.mode == neurohjr::sim::Mode::Neural)
-    );
-    assert!(
-        rec.trace
-            .iter()
-            .any(|t| t.mode == neurohjr::sim::Mode::Straight)
-    );
+    assert!(!m.violated && !m.collided, "{m:?}");
+    let shielded = rec.trace.iter().filter(|t| t.mode == Mode::Shield).count();
+    assert!(shielded > 0, "the check never fired: {m:?}");
+    assert_eq!(shielded, m.shielded_steps);
 }
 
 #[test]

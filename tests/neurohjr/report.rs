@@ -80,8 +80,9 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     }
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    // 3 scenarios × 5 runs × 2 methods, plus 2 extra sensor radii × 5 × 2 on scenario-2.
-    assert_eq!(report.runs.len(), 3 * 5 * 2 + 2 * 5 * 2);
+    // 3 scenarios × 5 runs × 3 methods (NeuroHJR, the network alone, HJR), plus 2 extra sensor
+    // radii × 5 × 3 on scenario-2.
+    assert_eq!(report.runs.len(), 3 * 5 * 3 + 2 * 5 * 3);
     for r in &report.runs {
         let m = &r.metrics;
         assert!(m.time_s.is_finite() && m.path_length_m.is_finite() && m.compute_s.is_finite());
@@ -90,7 +91,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     }
     // The safety table's counts agree with the per-run records.
     let safety = parse_csv(&std::fs::read_to_string(dir.join("safety.csv")).unwrap());
-    assert_eq!(safety.len(), 1 + 6);
+    assert_eq!(safety.len(), 1 + 9);
     for row in &safety[1..] {
         let runs: Vec<_> = report
             .runs
@@ -139,7 +140,10 @@ fn reproduce_quick_writes_complete_consistent_tables() {
             assert!(c.parse::<f64>().unwrap().is_finite(), "{c}");
         }
     }
+    // Verification with the check off and on, per scenario; the check never fires when off.
+    assert_eq!(report.verification.len(), 2 * 3);
     for v in &report.verification {
+        assert!(v.shield || v.shielded_steps == 0);
         assert_eq!(v.k, 200);
         assert!(v.upper_bound >= v.violations as f64 / v.k as f64);
     }

@@ -70,19 +70,8 @@ fn drive(name: &str, s: &Scenario, w: &PinnWeights, rho: f64) -> Metrics {
             }
         }
     }
-    let m = rec.metrics;
-    println!(
-        "{name} rho {rho}: reached {} collided {} violated {} t {:.1} len {:.1} clear {:.3} vetoed {} {:?}",
-        m.reached,
-        m.collided,
-        m.violated,
-        m.time_s,
-        m.path_length_m,
-        m.min_clearance_m,
-        m.shielded_steps,
-        m.reason
-    );
-    m
+    println!("{name} rho {rho}: {} {:?}", rec.metrics, rec.metrics.reason);
+    rec.metrics
 }
 
 fn train(s: &Scenario, cfg: TrainConfig, lr_final: f64) -> (PinnWeights, f64) {

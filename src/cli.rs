@@ -413,18 +413,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                     serde_json::to_string(&rec.metrics).map_err(|e| e.to_string())?
                 );
             } else {
-                let m = &rec.metrics;
-                println!(
-                    "{}: reached={} collided={} violated={} time={:.1} s length={:.2} m min_clearance={:.3} m compute={:.3} s",
-                    ctrl.name(),
-                    m.reached,
-                    m.collided,
-                    m.violated,
-                    m.time_s,
-                    m.path_length_m,
-                    m.min_clearance_m,
-                    m.compute_s
-                );
+                println!("{}: {}", ctrl.name(), rec.metrics);
             }
             Ok(())
         }

@@ -87,6 +87,25 @@ pub struct Metrics {
     pub reason: Option<Reason>,
 }
 
+impl std::fmt::Display for Metrics {
+    /// One line: `reached=… collided=… violated=… time=… s length=… m min_clearance=… m
+    /// compute=… s vetoed=…`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "reached={} collided={} violated={} time={:.1} s length={:.2} m min_clearance={:.3} m compute={:.3} s vetoed={}",
+            self.reached,
+            self.collided,
+            self.violated,
+            self.time_s,
+            self.path_length_m,
+            self.min_clearance_m,
+            self.compute_s,
+            self.shielded_steps
+        )
+    }
+}
+
 /// One step of the trace.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TraceStep {

@@ -64,6 +64,9 @@ enum Command {
         /// Print the metrics as one JSON object.
         #[arg(long)]
         json: bool,
+        /// Turn off the `neurohjr` controller's one-step safety check (the network alone).
+        #[arg(long)]
+        no_safety_check: bool,
     },
     /// Train the NeuroHJR network on a scenario and save the weights (JSON).
     Train {
@@ -364,6 +367,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             method,
             json,
             model,
+            no_safety_check,
         } => {
             let s = load_scenario(&scenario)?;
             if !(sensor_radius.is_finite() && sensor_radius >= 0.0) {
@@ -396,7 +400,10 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                     };
                     Box::new(NeuroHjrController::new(
                         w,
-                        NeuroHjrSettings::default(),
+                        NeuroHjrSettings {
+                            shield: !no_safety_check,
+                            ..NeuroHjrSettings::default()
+                        },
                         cfg.dynamics,
                     ))
                 }

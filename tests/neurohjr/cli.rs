@@ -205,6 +205,21 @@ fn train_value_and_simulate_with_a_model() {
     assert!(out.status.success());
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(r["steps"].as_u64().unwrap() > 0);
+    // With the safety check (default) a barely trained network still never enters an unsafe
+    // disc (the sensor is exact here); without it the check never fires.
+    assert_eq!(r["violated"], false, "{r}");
+    let out = bin()
+        .args(["simulate", "--controller", "neurohjr", "--json"])
+        .arg("--no-safety-check")
+        .arg("--model")
+        .arg(&m)
+        .arg("--scenario")
+        .arg(&s)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["shielded_steps"], 0, "{r}");
     // A broken model file is refused with exit code 2.
     std::fs::write(&m, "{\"config\":1}").unwrap();
     let out = bin()

@@ -2,6 +2,8 @@
 
 use std::process::Command;
 
+use crate::{neurohjr_json, neurohjr_ok};
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_neurohjr"))
 }
@@ -52,22 +54,19 @@ fn bad_scenario_file_exits_2_without_panic() {
 #[test]
 fn scenario_solve_simulate_round_trip() {
     let s = tmp("s1.json");
-    let st = bin()
-        .args(["scenario", "--builtin", "scenario-1", "--out"])
-        .arg(&s)
-        .status()
-        .unwrap();
-    assert!(st.success());
+    neurohjr_ok(&[&"scenario", &"--builtin", &"scenario-1", &"--out", &s]);
     let csv = tmp("s1.csv");
-    let out = bin()
-        .args(["solve", "--method", "sweep", "--nodes", "91", "--scenario"])
-        .arg(&s)
-        .arg("--out")
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let summary = neurohjr_json(&[
+        &"solve",
+        &"--method",
+        &"sweep",
+        &"--nodes",
+        &"91",
+        &"--scenario",
+        &s,
+        &"--out",
+        &csv,
+    ]);
     assert_eq!(summary["method"], "sweep");
     assert_eq!(summary["nodes"], 91);
     assert!(summary["seconds"].as_f64().unwrap() >= 0.0);
@@ -75,21 +74,16 @@ fn scenario_solve_simulate_round_trip() {
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 91);
     assert!(text.contains("inf"));
-    let out = bin()
-        .args([
-            "simulate",
-            "--controller",
-            "hjr",
-            "--method",
-            "sweep",
-            "--json",
-            "--scenario",
-        ])
-        .arg(&s)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let m = neurohjr_json(&[
+        &"simulate",
+        &"--controller",
+        &"hjr",
+        &"--method",
+        &"sweep",
+        &"--json",
+        &"--scenario",
+        &s,
+    ]);
     for k in [
         "reached",
         "collided",
@@ -103,18 +97,14 @@ fn scenario_solve_simulate_round_trip() {
         assert!(m.get(k).is_some(), "missing {k}");
     }
     assert_eq!(m["reached"], true);
-    let out = bin()
-        .args([
-            "simulate",
-            "--controller",
-            "straight",
-            "--json",
-            "--scenario",
-        ])
-        .arg(&s)
-        .output()
-        .unwrap();
-    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let m = neurohjr_json(&[
+        &"simulate",
+        &"--controller",
+        &"straight",
+        &"--json",
+        &"--scenario",
+        &s,
+    ]);
     assert_eq!(m["reason"], "collided");
     let out = bin()
         .args(["scenario", "--random", "--seed", "5", "--obstacles", "12"])
@@ -143,45 +133,23 @@ fn bench_prints_json_lines() {
 #[test]
 fn train_value_and_simulate_with_a_model() {
     let s = tmp("train-s1.json");
-    assert!(
-        bin()
-            .args(["scenario", "--builtin", "scenario-1", "--out"])
-            .arg(&s)
-            .status()
-            .unwrap()
-            .success()
-    );
+    neurohjr_ok(&[&"scenario", &"--builtin", &"scenario-1", &"--out", &s]);
     let m = tmp("m1.json");
-    let out = bin()
-        .args([
-            "train",
-            "--preset",
-            "interactive",
-            "--epochs",
-            "20",
-            "--scenario",
-        ])
-        .arg(&s)
-        .arg("--out")
-        .arg(&m)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    neurohjr_ok(&[
+        &"train",
+        &"--preset",
+        &"interactive",
+        &"--epochs",
+        &"20",
+        &"--scenario",
+        &s,
+        &"--out",
+        &m,
+    ]);
     let w = neurohjr::pinn::PinnWeights::from_json(&std::fs::read_to_string(&m).unwrap()).unwrap();
     assert_eq!(w.epochs, 20);
     let csv = tmp("v1.csv");
-    let out = bin()
-        .args(["value", "--nodes", "50", "--model"])
-        .arg(&m)
-        .arg("--out")
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    neurohjr_ok(&[&"value", &"--nodes", &"50", &"--model", &m, &"--out", &csv]);
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 50);
     let v: f64 = text
@@ -195,30 +163,26 @@ fn train_value_and_simulate_with_a_model() {
         .unwrap();
     let grid = neurohjr::hjr::Grid::new([45.0, 45.0], 50);
     assert!((v - w.eval(grid.node(7, 0)).1).abs() < 1e-5);
-    let out = bin()
-        .args(["simulate", "--controller", "neurohjr", "--json", "--model"])
-        .arg(&m)
-        .arg("--scenario")
-        .arg(&s)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let simulate = |extra: &[&dyn AsRef<std::ffi::OsStr>]| {
+        let mut args: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![
+            &"simulate",
+            &"--controller",
+            &"neurohjr",
+            &"--json",
+            &"--model",
+            &m,
+            &"--scenario",
+            &s,
+        ];
+        args.extend_from_slice(extra);
+        neurohjr_json(&args)
+    };
+    let r = simulate(&[]);
     assert!(r["steps"].as_u64().unwrap() > 0);
     // With the safety check (default) a barely trained network still never enters an unsafe
     // disc (the sensor is exact here); without it the check never fires.
     assert_eq!(r["violated"], false, "{r}");
-    let out = bin()
-        .args(["simulate", "--controller", "neurohjr", "--json"])
-        .arg("--no-safety-check")
-        .arg("--model")
-        .arg(&m)
-        .arg("--scenario")
-        .arg(&s)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = simulate(&[&"--no-safety-check"]);
     assert_eq!(r["shielded_steps"], 0, "{r}");
     // A broken model file is refused with exit code 2.
     std::fs::write(&m, "{\"config\":1}").unwrap();

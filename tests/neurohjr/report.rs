@@ -57,17 +57,8 @@ fn parse_csv(text: &str) -> Vec<Vec<String>> {
 #[test]
 fn reproduce_quick_writes_complete_consistent_tables() {
     let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-{}", std::process::id()));
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_neurohjr"))
-        .args(["reproduce", "--quick", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let md = String::from_utf8_lossy(&out.stdout);
+    let stdout = crate::neurohjr_ok(&[&"reproduce", &"--quick", &"--out", &dir]);
+    let md = String::from_utf8_lossy(&stdout);
     for title in [
         "Table I",
         "Table II",
@@ -162,20 +153,16 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         assert!(bytes.len() > 20_000, "{f}: {} bytes", bytes.len());
     }
     // A second run takes the networks from the cache.
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_neurohjr"))
-        .args([
-            "reproduce",
-            "--quick",
-            "--runs",
-            "1",
-            "--verify",
-            "10",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    crate::neurohjr_ok(&[
+        &"reproduce",
+        &"--quick",
+        &"--runs",
+        &"1",
+        &"--verify",
+        &"10",
+        &"--out",
+        &dir,
+    ]);
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     assert!(report.training.iter().all(|t| t.cached));

@@ -15,16 +15,21 @@ fn sensor_reveals_within_range_and_remembers() {
     assert_eq!(s.seen().count(), 1);
 }
 
-#[test]
-fn straight_line_is_exact_without_obstacles() {
-    let s = Scenario::default();
-    let rec = rollout(
-        &s,
+/// The straight-line controller from the start with the default settings.
+fn straight_run(s: &Scenario) -> neurohjr::sim::RunRecord {
+    rollout(
+        s,
         s.start,
         None,
         &mut StraightController::default(),
         &RolloutConfig::default(),
-    );
+    )
+}
+
+#[test]
+fn straight_line_is_exact_without_obstacles() {
+    let s = Scenario::default();
+    let rec = straight_run(&s);
     let m = &rec.metrics;
     assert!(m.reached && !m.collided && !m.violated);
     // Diagonal at |u| = √2: 39 m each way less the goal radius 0.5 m along the diagonal.
@@ -36,13 +41,7 @@ fn straight_line_is_exact_without_obstacles() {
 #[test]
 fn straight_line_collides_on_the_builtins_and_says_so() {
     let s = Scenario::builtin("scenario-1").unwrap();
-    let rec = rollout(
-        &s,
-        s.start,
-        None,
-        &mut StraightController::default(),
-        &RolloutConfig::default(),
-    );
+    let rec = straight_run(&s);
     let m = &rec.metrics;
     assert!(m.collided && m.violated && !m.reached);
     assert_eq!(m.reason, Some(Reason::Collided));

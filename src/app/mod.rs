@@ -153,6 +153,34 @@ impl Meters {
     }
 }
 
+/// The training time slice: the budget holds on average. Each frame adds the budget to a credit
+/// (banked up to one step beyond it), and a step runs while the credit covers the last step's
+/// duration, so a budget shorter than one step trains every few frames instead of slowing every
+/// frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrainBudget {
+    credit_ms: f64,
+    step_ms: f64,
+}
+
+impl TrainBudget {
+    /// Starts a frame with `budget_ms` of training time.
+    pub fn begin_frame(&mut self, budget_ms: f64) {
+        self.credit_ms = (self.credit_ms + budget_ms).min(budget_ms + self.step_ms);
+    }
+
+    /// Whether another step fits (the last step's duration predicts the next).
+    pub fn may_step(&self) -> bool {
+        self.credit_ms > 0.0 && self.credit_ms >= self.step_ms
+    }
+
+    /// Records a step that took `ms`.
+    pub fn spent(&mut self, ms: f64) {
+        self.step_ms = ms;
+        self.credit_ms -= ms;
+    }
+}
+
 /// The app.
 pub struct NeuroHjrApp {
     state: SharedState,
@@ -162,6 +190,7 @@ pub struct NeuroHjrApp {
     training: bool,
     /// Milliseconds of training per frame.
     budget_ms: f64,
+    train_budget: TrainBudget,
     weights: Option<PinnWeights>,
     weights_version: u64,
     snapshot_at: f64,
@@ -309,6 +338,7 @@ impl NeuroHjrApp {
             trainer: None,
             training: false,
             budget_ms: 30.0,
+            train_budget: TrainBudget::default(),
             weights_version: u64::from(weights.is_some()),
             weights,
             snapshot_at: 0.0,
@@ -501,19 +531,13 @@ impl NeuroHjrApp {
             self.training = false;
             return;
         };
-        // At least one step per frame; another only when it is expected to fit the budget
-        // (the last step's duration predicts the next).
-        let clock = Instant::now();
+        self.train_budget.begin_frame(self.budget_ms);
         let mut restored = false;
-        let mut last_ms = 0.0;
-        while t.epoch < target {
-            let spent = clock.elapsed().as_secs_f64() * 1e3;
-            if spent > 0.0 && spent + last_ms > self.budget_ms {
-                break;
-            }
+        while t.epoch < target && self.train_budget.may_step() {
+            let clock = Instant::now();
             let r = t.step(1);
             restored |= r.nan_restored;
-            last_ms = clock.elapsed().as_secs_f64() * 1e3 - spent;
+            self.train_budget.spent(clock.elapsed().as_secs_f64() * 1e3);
         }
         let epoch = t.epoch;
         // One log line per LOG_EVERY epochs: the mean total loss since the last line.

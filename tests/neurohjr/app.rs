@@ -168,3 +168,31 @@ fn clicking_adds_and_right_clicking_deletes_an_obstacle() {
     assert_eq!(h.app.state().scenario.obstacles.len(), 2);
     assert!(!h.app.state().scenario.obstacles.contains(&[20.0, 20.0]));
 }
+
+#[test]
+fn the_training_budget_holds_on_average_and_never_bursts() {
+    use neurohjr::app::TrainBudget;
+    // Steps of 24 ms (a browser step here) under budgets below, near and above one step.
+    for (budget, step) in [(10.0, 24.0), (30.0, 24.0), (100.0, 24.0), (5.0, 15.0)] {
+        let mut b = TrainBudget::default();
+        let frames = 1000;
+        let (mut steps, mut most) = (0usize, 0usize);
+        for _ in 0..frames {
+            b.begin_frame(budget);
+            let mut here = 0;
+            while b.may_step() {
+                b.spent(step);
+                here += 1;
+            }
+            steps += here;
+            most = most.max(here);
+        }
+        let per_frame = steps as f64 * step / frames as f64;
+        assert!(
+            (per_frame - budget).abs() <= step / frames as f64 * 2.0 + 1e-9,
+            "budget {budget}, step {step}: {per_frame} ms a frame"
+        );
+        // Never more than the budget allows plus the one step that may overrun it.
+        assert!(most <= (budget / step).floor() as usize + 1, "{most}");
+    }
+}

@@ -184,9 +184,12 @@ pub struct UrlRequest {
     pub state: Option<Result<SharedState, ShareError>>,
     /// `autotrain=1` (or `true`): start training at once.
     pub autotrain: bool,
+    /// `selftest=panic`: panic on the first frame, deliberately, so that a test can see the
+    /// error overlay that the panic hook shows (the browser test does).
+    pub selftest_panic: bool,
 }
 
-/// Reads the `s` and `autotrain` parameters from a URL's query (`?a=1&b=2`) and fragment
+/// Reads the `s`, `autotrain` and `selftest` parameters from a URL's query (`?a=1&b=2`) and fragment
 /// (`#s=…`), either of which may be empty; other parameters are ignored, the fragment wins.
 pub fn parse_url(query: &str, fragment: &str) -> UrlRequest {
     let mut req = UrlRequest::default();
@@ -198,6 +201,7 @@ pub fn parse_url(query: &str, fragment: &str) -> UrlRequest {
             match k {
                 "s" => payload = Some(v.to_string()),
                 "autotrain" => req.autotrain = matches!(v, "1" | "true" | "yes" | ""),
+                "selftest" => req.selftest_panic = v == "panic",
                 _ => {}
             }
         }

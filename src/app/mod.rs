@@ -191,6 +191,8 @@ pub struct NeuroHjrApp {
     /// Milliseconds of training per frame.
     budget_ms: f64,
     train_budget: TrainBudget,
+    /// `?selftest=panic` was in the URL: panic on the first frame.
+    selftest_panic: bool,
     weights: Option<PinnWeights>,
     weights_version: u64,
     snapshot_at: f64,
@@ -339,6 +341,7 @@ impl NeuroHjrApp {
             training: false,
             budget_ms: 30.0,
             train_budget: TrainBudget::default(),
+            selftest_panic: false,
             weights_version: u64::from(weights.is_some()),
             weights,
             snapshot_at: 0.0,
@@ -383,6 +386,7 @@ impl NeuroHjrApp {
         if req.autotrain {
             app.start_training();
         }
+        app.selftest_panic = req.selftest_panic;
         app
     }
 
@@ -1038,6 +1042,11 @@ impl NeuroHjrApp {
     /// One frame's work before drawing: dropped files, shortcuts, a training slice, Monte Carlo,
     /// fields, screenshots. What eframe calls `logic`; public for headless tests.
     pub fn tick(&mut self, ctx: &egui::Context) {
+        // `?selftest=panic`: the error overlay's self-test, a deliberate panic.
+        assert!(
+            !self.selftest_panic,
+            "selftest=panic: a deliberate panic, to show the error overlay"
+        );
         self.meters.frame_start = Some(Instant::now());
         self.handle_drops(ctx);
         self.shortcuts(ctx);

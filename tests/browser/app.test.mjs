@@ -223,6 +223,23 @@ try {
   const overlay = await page2.evaluate(() => document.getElementById('error').className);
   if (overlay === 'shown') fail('hostile link: error overlay shown');
 
+  // The panic overlay: `?selftest=panic` panics on the first frame; the page must show the
+  // overlay with the panic's message instead of a frozen canvas.
+  const page3 = await browser.newPage({ viewport: { width: 800, height: 600 } });
+  await page3.goto(`${base}/index.html?selftest=panic`);
+  const panicDeadline = Date.now() + 60000;
+  let panicText = '';
+  while (Date.now() < panicDeadline) {
+    const el = await page3.evaluate(() => { const e = document.getElementById('error'); return { c: e.className, t: e.textContent }; });
+    if (el.c === 'shown') { panicText = el.t; break; }
+    await page3.waitForTimeout(200);
+  }
+  if (!panicText.includes('selftest=panic')) fail(`panic overlay not shown (text: ${JSON.stringify(panicText)})`);
+  await page3.screenshot({ path: path.join(outDir, 'panic.png') });
+  console.log(`panic overlay: ${JSON.stringify(panicText.slice(0, 120))}`);
+  results.panic_overlay = true;
+  await page3.close();
+
   // fps at a smaller window (software rendering cost grows with the pixel count).
   await page.setViewportSize({ width: 800, height: 600 });
   const resizedAt = lines.length;

@@ -131,4 +131,7 @@ fn url_parameters_combine_query_and_fragment() {
     assert_eq!(r.state, None);
     let r = parse_url("", "#s=@@@");
     assert!(matches!(r.state, Some(Err(ShareError::Base64(_)))));
+    assert!(!r.selftest_panic);
+    assert!(parse_url("?selftest=panic", "").selftest_panic);
+    assert!(!parse_url("?selftest=1", "").selftest_panic);
 }

@@ -77,8 +77,8 @@ fn drive(name: &str, s: &Scenario, w: &PinnWeights, rho: f64) -> Metrics {
 fn train(s: &Scenario, cfg: TrainConfig, lr_final: f64) -> (PinnWeights, f64) {
     let mut t = Trainer::new(s, cfg, None).unwrap();
     let clock = web_time::Instant::now();
-    while t.step(0).epoch < cfg.epochs {
-        let e = t.step(0).epoch as f64 / cfg.epochs as f64;
+    while t.epoch < cfg.epochs {
+        let e = t.epoch as f64 / cfg.epochs as f64;
         // Cosine from cfg.lr to lr_final (constant when they are equal).
         t.set_lr(lr_final + 0.5 * (cfg.lr - lr_final) * (1.0 + (std::f64::consts::PI * e).cos()));
         let r = t.step(50);

@@ -341,7 +341,7 @@ impl NeuroHjrApp {
             training: false,
             budget_ms: 30.0,
             train_budget: TrainBudget::default(),
-            selftest_panic: false,
+            selftest_panic: req.selftest_panic,
             weights_version: u64::from(weights.is_some()),
             weights,
             snapshot_at: 0.0,
@@ -386,7 +386,6 @@ impl NeuroHjrApp {
         if req.autotrain {
             app.start_training();
         }
-        app.selftest_panic = req.selftest_panic;
         app
     }
 

@@ -82,12 +82,10 @@ impl NeuroHjrController {
 }
 
 impl NeuroHjrController {
-    /// `u` scaled along its direction to |u|∞ = u_max, when `full_speed` is set.
+    /// `u` at the full box speed along its direction, when `full_speed` is set.
     fn full_speed(&self, u: [f64; 2]) -> [f64; 2] {
-        let linf = u[0].abs().max(u[1].abs());
-        if self.settings.full_speed && linf > 1e-6 {
-            let k = self.dynamics.u_max / linf;
-            [u[0] * k, u[1] * k]
+        if self.settings.full_speed {
+            box_speed(u, self.dynamics.u_max)
         } else {
             u
         }
@@ -153,24 +151,29 @@ impl NeuroHjrController {
         if safe(u) {
             return (u, false);
         }
-        let un = u[0].hypot(u[1]).max(1e-12);
+        // Closest in direction: the largest cosine with `u` (|u| is the same for every
+        // candidate, so it is left out).
         let mut best: Option<(f64, Point)> = None;
         for k in 0..SHIELD_DIRECTIONS {
             let a = std::f64::consts::TAU * k as f64 / SHIELD_DIRECTIONS as f64;
-            let c = self.full_speed_always([a.cos(), a.sin()]);
-            let score = (c[0] * u[0] + c[1] * u[1]) / (c[0].hypot(c[1]) * un);
+            let c = box_speed([a.cos(), a.sin()], self.dynamics.u_max);
+            let score = (c[0] * u[0] + c[1] * u[1]) / c[0].hypot(c[1]);
             if safe(c) && best.is_none_or(|(b, _)| score > b) {
                 best = Some((score, c));
             }
         }
         (best.map_or([0.0, 0.0], |(_, c)| c), true)
     }
+}
 
-    /// `u` scaled along its direction to |u|∞ = u_max.
-    fn full_speed_always(&self, u: Point) -> Point {
-        let linf = u[0].abs().max(u[1].abs()).max(1e-12);
-        let k = self.dynamics.u_max / linf;
+/// `u` scaled along its direction to |u|∞ = `u_max` (unchanged when it is nearly zero).
+fn box_speed(u: Point, u_max: f64) -> Point {
+    let linf = u[0].abs().max(u[1].abs());
+    if linf > 1e-6 {
+        let k = u_max / linf;
         [u[0] * k, u[1] * k]
+    } else {
+        u
     }
 }
 

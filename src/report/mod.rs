@@ -300,7 +300,7 @@ fn monte_carlo(
     let idx: Vec<usize> = (0..cfg.runs).collect();
     let rows = par_map(&idx, |&k| {
         let (start, sensed) = perturbation(s, cfg, salt(name), k);
-        let mut out = Vec::with_capacity(2);
+        let mut out = Vec::with_capacity(METHODS.len());
         for method in METHODS {
             let (mut ctrl, per_unit): (Box<dyn Controller>, f64) = match method {
                 "neurohjr" | "neurohjr-alone" => (

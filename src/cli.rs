@@ -245,7 +245,8 @@ fn reproduce_cmd(
         indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}%  {msg}  {elapsed}")
             .map_err(|e| e.to_string())?,
     );
-    let mut models = |s: &Scenario, tc: &TrainConfig| -> Result<(PinnWeights, f64, bool), String> {
+    let epochs_done = std::sync::atomic::AtomicUsize::new(0);
+    let models = |s: &Scenario, tc: &TrainConfig| -> Result<(PinnWeights, f64, bool), String> {
         let key = format!(
             "{}-{}",
             s.content_hash(),
@@ -265,7 +266,20 @@ fn reproduce_cmd(
         }
         let clock = web_time::Instant::now();
         let mut t = Trainer::new(s, *tc, None).map_err(|e| e.to_string())?;
-        t.train(50, &mut |_| true);
+        // The three networks train at once; the bar's first 30 % is their summed epochs.
+        let total = 3.0 * tc.epochs.max(1) as f64;
+        let mut last = 0;
+        t.train(50, &mut |r| {
+            let step = r.epoch.saturating_sub(last);
+            last = r.epoch;
+            let done = epochs_done.fetch_add(step, std::sync::atomic::Ordering::Relaxed) + step;
+            bar.set_position((300.0 * (done as f64 / total).min(1.0)) as u64);
+            bar.set_message(format!(
+                "training networks ({} of {} epochs)",
+                done, total as u64
+            ));
+            true
+        });
         let w = t.weights().map_err(|e| e.to_string())?;
         let secs = clock.elapsed().as_secs_f64();
         let doc = serde_json::json!({"seconds": secs, "weights": w});
@@ -277,7 +291,7 @@ fn reproduce_cmd(
         bar.set_position((f * 1000.0) as u64);
         bar.set_message(msg.to_string());
     };
-    let report = neurohjr::report::reproduce(&cfg, &mut models, &mut progress)?;
+    let report = neurohjr::report::reproduce(&cfg, &models, &mut progress)?;
     bar.finish_and_clear();
     let tables = neurohjr::report::tables(&report);
     let mut md = format!(

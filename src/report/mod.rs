@@ -199,9 +199,10 @@ pub struct Report {
 }
 
 /// A trained network for a scenario, from a cache or freshly trained: `(weights, seconds,
-/// cached)`. The CLI supplies one that caches on disk.
+/// cached)`. The CLI supplies one that caches on disk. Called for the three built-ins at once
+/// (in parallel natively: each trainer is single-threaded), hence `Sync`.
 pub type ModelSource<'a> =
-    dyn FnMut(&Scenario, &TrainConfig) -> Result<(PinnWeights, f64, bool), String> + 'a;
+    dyn Fn(&Scenario, &TrainConfig) -> Result<(PinnWeights, f64, bool), String> + Sync + 'a;
 
 /// Progress: a message and the fraction done.
 pub type Progress<'a> = dyn FnMut(&str, f64) + 'a;
@@ -450,7 +451,7 @@ pub fn verify(
 /// Runs the whole evaluation.
 pub fn reproduce(
     cfg: &ReproduceConfig,
-    models: &mut ModelSource<'_>,
+    models: &ModelSource<'_>,
     progress: &mut Progress<'_>,
 ) -> Result<Report, String> {
     if cfg.runs == 0 || cfg.runs > 100_000 {
@@ -458,12 +459,16 @@ pub fn reproduce(
     }
     let train = TrainConfig::preset(cfg.preset);
     let names = crate::scenario::BUILTIN_NAMES;
+    let scenarios = names
+        .iter()
+        .map(|name| Scenario::builtin(name).map_err(|e| e.to_string()))
+        .collect::<Result<Vec<_>, _>>()?;
+    progress(&format!("networks for {}", names.join(", ")), 0.0);
+    let trained = par_map(&scenarios, |s| models(s, &train));
     let mut weights = Vec::new();
     let mut training = Vec::new();
-    for (i, name) in names.iter().enumerate() {
-        progress(&format!("network for {name}"), i as f64 / 10.0);
-        let s = Scenario::builtin(name).map_err(|e| e.to_string())?;
-        let (w, seconds, cached) = models(&s, &train)?;
+    for ((name, s), result) in names.iter().zip(scenarios).zip(trained) {
+        let (w, seconds, cached) = result?;
         training.push(TrainRow {
             scenario: name.to_string(),
             seconds,

@@ -14,6 +14,17 @@ pub struct Bench {
     pub work: Box<dyn FnMut()>,
 }
 
+/// The median of `v` (sorted in place; NaN for an empty slice).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
 /// Times `b`: one warm-up, then `b.runs` runs; returns the JSON line.
 pub fn time_bench(b: &mut Bench) -> String {
     (b.work)();
@@ -24,12 +35,7 @@ pub fn time_bench(b: &mut Bench) -> String {
             c.elapsed().as_secs_f64() * 1e3
         })
         .collect();
-    ms.sort_by(f64::total_cmp);
-    let median = if ms.len() % 2 == 1 {
-        ms[ms.len() / 2]
-    } else {
-        0.5 * (ms[ms.len() / 2 - 1] + ms[ms.len() / 2])
-    };
+    let median = median(&mut ms);
     serde_json::json!({
         "bench": b.name,
         "median_ms": median,
@@ -63,6 +69,45 @@ pub fn grid_benches() -> Vec<Bench> {
     out
 }
 
+/// Name of the calibration of `reproduce --latency modeled`.
+pub const LATENCY_CALIBRATION: &str = "latency_calibration";
+
+/// The modelled latency's constants measured `runs` times on this machine
+/// ([`crate::report::LatencyCalibration::measure`] with an untrained network of the paper's
+/// size): a JSON line with the usual fields (the time of one calibration) and the median of each
+/// constant, `grid_s_per_unit` and `nn_s_per_eval`, which `reproduce --calibration FILE` reads.
+pub fn latency_calibration(runs: usize) -> String {
+    use crate::pinn::{Preset, TrainConfig, Trainer};
+    use crate::report::LatencyCalibration;
+    let s = Scenario::builtin("scenario-1").unwrap_or_default();
+    let weights = Trainer::new(&s, TrainConfig::preset(Preset::Paper), None)
+        .and_then(|t| t.weights())
+        .ok();
+    let Some(weights) = weights else {
+        return serde_json::json!({"bench": LATENCY_CALIBRATION, "error": "no network"})
+            .to_string();
+    };
+    let (mut ms, mut grid, mut nn) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..runs.max(1) {
+        let c = Instant::now();
+        let m = LatencyCalibration::measure(&weights);
+        ms.push(c.elapsed().as_secs_f64() * 1e3);
+        grid.push(m.grid_s_per_unit);
+        nn.push(m.nn_s_per_eval);
+    }
+    let min_ms = ms.iter().copied().fold(f64::INFINITY, f64::min);
+    let n = ms.len();
+    serde_json::json!({
+        "bench": LATENCY_CALIBRATION,
+        "median_ms": median(&mut ms),
+        "min_ms": min_ms,
+        "runs": n,
+        "grid_s_per_unit": median(&mut grid),
+        "nn_s_per_eval": median(&mut nn),
+    })
+    .to_string()
+}
+
 /// Error of an unknown `--only` name.
 #[derive(Debug, thiserror::Error)]
 #[error("no benchmark named `{0}`")]
@@ -75,6 +120,10 @@ pub fn run(only: Option<&str>, emit: &mut dyn FnMut(String)) -> Result<(), Unkno
         all.extend(pinn_benches());
     }
     let mut any = false;
+    if only.is_none_or(|o| o == LATENCY_CALIBRATION) {
+        any = true;
+        emit(latency_calibration(9));
+    }
     for b in all.iter_mut() {
         if only.is_some_and(|o| o != b.name) {
             continue;

@@ -119,6 +119,10 @@ enum Command {
         /// Training preset (default: paper, or interactive with --quick).
         #[arg(long)]
         preset: Option<Preset>,
+        /// Constants of the modelled latency: a file holding the line of `neurohjr bench --only
+        /// latency_calibration` (default: the constants calibrated on the development machine).
+        #[arg(long)]
+        calibration: Option<PathBuf>,
     },
     /// Write a built-in or random scenario as JSON.
     Scenario {
@@ -221,6 +225,7 @@ fn reproduce_cmd(
     quick: bool,
     verify: Option<usize>,
     preset: Option<Preset>,
+    calibration: Option<PathBuf>,
 ) -> Result<(), String> {
     let mut cfg = if quick {
         ReproduceConfig::quick()
@@ -237,6 +242,16 @@ fn reproduce_cmd(
     if let Some(p) = preset {
         cfg.preset = p;
     }
+    let calibration_source = match &calibration {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            cfg.calibration = neurohjr::report::LatencyCalibration::parse(&text)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            format!("from {}", path.display())
+        }
+        None => "the development machine's".to_string(),
+    };
     let models_dir = out.join("models");
     std::fs::create_dir_all(&models_dir)
         .map_err(|e| format!("cannot create {}: {e}", models_dir.display()))?;
@@ -296,13 +311,16 @@ fn reproduce_cmd(
     let tables = neurohjr::report::tables(&report);
     let mut md = format!(
         "## NeuroHJR reproduction\n\nruns {} per scenario and method, preset {:?}, latency {:?} \
-         (grid {:.3e} s per node update, network {:.3e} s per evaluation), sensor noise σ {} m, \
-         start jitter ±{} m, seed {}.\n\n",
+         (grid {:.3e} s per node update, network {:.3e} s per evaluation: {calibration_source} \
+         calibration; measured on this machine at the start of the run: {:.3e} and {:.3e}), \
+         sensor noise σ {} m, start jitter ±{} m, seed {}.\n\n",
         cfg.runs,
         cfg.preset,
         cfg.latency,
         report.grid_s_per_unit,
         report.nn_s_per_eval,
+        report.measured_here.grid_s_per_unit,
+        report.measured_here.nn_s_per_eval,
         cfg.sensor_sigma,
         cfg.start_jitter,
         cfg.seed
@@ -482,7 +500,8 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             quick,
             verify,
             preset,
-        } => reproduce_cmd(runs, latency, out, quick, verify, preset),
+            calibration,
+        } => reproduce_cmd(runs, latency, out, quick, verify, preset, calibration),
         Command::Scenario {
             builtin,
             random,

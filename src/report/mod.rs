@@ -28,7 +28,8 @@ pub enum LatencyMode {
     None,
     /// The measured wall time of each computation on this machine.
     Measured,
-    /// Work units × a constant calibrated on this machine at the start of the run.
+    /// Work units × a fixed constant ([`LatencyCalibration`], calibrated once by `neurohjr
+    /// bench --only latency_calibration`), so the same inputs give the same tables anywhere.
     Modeled,
 }
 
@@ -40,6 +41,96 @@ impl std::str::FromStr for LatencyMode {
             "measured" => Ok(Self::Measured),
             "modeled" | "modelled" => Ok(Self::Modeled),
             o => Err(format!("unknown latency `{o}` (none|measured|modeled)")),
+        }
+    }
+}
+
+/// The modelled latency's constants: seconds per unit of work. The defaults were calibrated
+/// once on the development machine (2 cores, x86-64; 2026-12-15, the median of the 9 runs of
+/// `neurohjr bench --only latency_calibration` on an otherwise idle machine); pass your own with
+/// `reproduce --calibration FILE` (that command's output line).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LatencyCalibration {
+    /// Seconds per grid node update of a level-set solve.
+    pub grid_s_per_unit: f64,
+    /// Seconds per network evaluation (one forward pass with its input gradient).
+    pub nn_s_per_eval: f64,
+}
+
+impl Default for LatencyCalibration {
+    fn default() -> Self {
+        Self {
+            grid_s_per_unit: CALIBRATED_GRID_S_PER_UNIT,
+            nn_s_per_eval: CALIBRATED_NN_S_PER_EVAL,
+        }
+    }
+}
+
+/// [`LatencyCalibration::default`]'s seconds per grid node update.
+const CALIBRATED_GRID_S_PER_UNIT: f64 = 3.2e-8;
+/// [`LatencyCalibration::default`]'s seconds per network evaluation.
+const CALIBRATED_NN_S_PER_EVAL: f64 = 7.6e-6;
+
+/// Why a latency calibration was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CalibrationError {
+    /// A constant is not a positive number below one second.
+    #[error("latency calibration `{field}` must be in (0, 1) s, got {value}")]
+    OutOfRange {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// No line of the text is a JSON object with both constants.
+    #[error(
+        "no line is a JSON object with `grid_s_per_unit` and `nn_s_per_eval` (the output of \
+         `neurohjr bench --only latency_calibration`)"
+    )]
+    Missing,
+}
+
+impl LatencyCalibration {
+    /// Both constants finite, positive and below one second.
+    pub fn validate(&self) -> Result<(), CalibrationError> {
+        for (field, value) in [
+            ("grid_s_per_unit", self.grid_s_per_unit),
+            ("nn_s_per_eval", self.nn_s_per_eval),
+        ] {
+            if !(value.is_finite() && value > 0.0 && value < 1.0) {
+                return Err(CalibrationError::OutOfRange { field, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads the first line of `text` that is a JSON object with both constants (other fields
+    /// are ignored, so the whole output of `neurohjr bench` is accepted), validated.
+    pub fn parse(text: &str) -> Result<Self, CalibrationError> {
+        let c = text
+            .lines()
+            .find_map(|l| serde_json::from_str::<Self>(l.trim()).ok())
+            .ok_or(CalibrationError::Missing)?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Measures the constants on this machine once: one level-set solve of scenario-1 on 91
+    /// nodes, and 2000 evaluations of `weights`.
+    pub fn measure(weights: &PinnWeights) -> Self {
+        let s = Scenario::builtin("scenario-1").unwrap_or_default();
+        let st = SolveSettings::new(Method::Levelset, 91);
+        let clock = web_time::Instant::now();
+        let work = hjr::solve(&s, &st).map(|v| v.work).unwrap_or(1).max(1);
+        let grid = clock.elapsed().as_secs_f64() / work as f64;
+        let clock = web_time::Instant::now();
+        for k in 0..2000 {
+            std::hint::black_box(weights.eval_with_grad([k as f64 * 0.02, 10.0]));
+        }
+        let nn = clock.elapsed().as_secs_f64() / 2000.0;
+        Self {
+            grid_s_per_unit: grid,
+            nn_s_per_eval: nn,
         }
     }
 }
@@ -73,6 +164,9 @@ pub struct ReproduceConfig {
     pub hjr_method: Method,
     /// Seed of all perturbations. Default 2024.
     pub seed: u64,
+    /// Constants of the modelled latency. Default [`LatencyCalibration::default`].
+    #[serde(default)]
+    pub calibration: LatencyCalibration,
 }
 
 impl Default for ReproduceConfig {
@@ -91,6 +185,7 @@ impl Default for ReproduceConfig {
             accuracy_nodes: 181,
             hjr_method: Method::Levelset,
             seed: 2024,
+            calibration: LatencyCalibration::default(),
         }
     }
 }
@@ -181,10 +276,13 @@ pub struct TrainRow {
 pub struct Report {
     /// The settings.
     pub config: ReproduceConfig,
-    /// Modelled latency: seconds per grid node update (calibrated here).
+    /// Modelled latency: seconds per grid node update (the configured calibration).
     pub grid_s_per_unit: f64,
-    /// Modelled latency: seconds per network evaluation (calibrated here).
+    /// Modelled latency: seconds per network evaluation (the configured calibration).
     pub nn_s_per_eval: f64,
+    /// The same constants measured on this machine at the start of the run, for comparison
+    /// (not used by the model).
+    pub measured_here: LatencyCalibration,
     /// Every run.
     pub runs: Vec<RunRow>,
     /// Value accuracy per scenario.
@@ -254,22 +352,6 @@ pub fn perturbation(
         })
         .collect();
     (start, sensed)
-}
-
-/// Calibrates the modelled latency constants on this machine: (s per grid node update, s per
-/// network evaluation).
-pub fn calibrate(weights: &PinnWeights) -> (f64, f64) {
-    let s = Scenario::builtin("scenario-1").unwrap_or_default();
-    let st = SolveSettings::new(Method::Levelset, 91);
-    let clock = web_time::Instant::now();
-    let work = hjr::solve(&s, &st).map(|v| v.work).unwrap_or(1).max(1);
-    let grid = clock.elapsed().as_secs_f64() / work as f64;
-    let clock = web_time::Instant::now();
-    for k in 0..2000 {
-        std::hint::black_box(weights.eval([k as f64 * 0.02, 10.0]));
-    }
-    let nn = clock.elapsed().as_secs_f64() / 2000.0;
-    (grid, nn)
 }
 
 fn latency(mode: LatencyMode, per_unit: f64) -> Latency {
@@ -457,6 +539,7 @@ pub fn reproduce(
     if cfg.runs == 0 || cfg.runs > 100_000 {
         return Err(format!("runs must be in 1..=100000, got {}", cfg.runs));
     }
+    cfg.calibration.validate().map_err(|e| e.to_string())?;
     let train = TrainConfig::preset(cfg.preset);
     let names = crate::scenario::BUILTIN_NAMES;
     let scenarios = names
@@ -477,7 +560,11 @@ pub fn reproduce(
         });
         weights.push((name.to_string(), s, w));
     }
-    let consts = calibrate(&weights[0].2);
+    let measured_here = LatencyCalibration::measure(&weights[0].2);
+    let consts = (
+        cfg.calibration.grid_s_per_unit,
+        cfg.calibration.nn_s_per_eval,
+    );
     let mut runs = Vec::new();
     for (i, (name, s, w)) in weights.iter().enumerate() {
         progress(&format!("Monte Carlo {name}"), 0.3 + 0.1 * i as f64);
@@ -515,6 +602,7 @@ pub fn reproduce(
         config: cfg.clone(),
         grid_s_per_unit: consts.0,
         nn_s_per_eval: consts.1,
+        measured_here,
         runs,
         accuracy: accuracy_rows,
         verification,

@@ -128,6 +128,17 @@ fn bench_prints_json_lines() {
     assert!(v["runs"].as_u64().unwrap() >= 3);
     let out = bin().args(["bench", "--only", "nope"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // The latency calibration is a line that `reproduce --calibration` accepts as it is.
+    let out = bin()
+        .args(["bench", "--only", "latency_calibration"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.lines().count(), 1);
+    let c = neurohjr::report::LatencyCalibration::parse(&text).unwrap();
+    // A grid node update is far cheaper than a network evaluation (tens of ns against µs).
+    assert!(c.grid_s_per_unit < c.nn_s_per_eval, "{c:?}");
 }
 
 #[test]

@@ -152,7 +152,20 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         assert!(w >= 600 && h >= 600, "{f}: {w}×{h}");
         assert!(bytes.len() > 20_000, "{f}: {} bytes", bytes.len());
     }
-    // A second run takes the networks from the cache.
+    // The modelled latency used the fixed calibration, not this machine's measurement.
+    let default = LatencyCalibration::default();
+    assert_eq!(report.grid_s_per_unit, default.grid_s_per_unit);
+    assert_eq!(report.nn_s_per_eval, default.nn_s_per_eval);
+    assert!(report.measured_here.validate().is_ok());
+    // A second run takes the networks from the cache, and the constants from a calibration file
+    // (the whole output of `bench`, of which one line is the calibration).
+    let cal = dir.join("calibration.jsonl");
+    std::fs::write(
+        &cal,
+        "{\"bench\":\"solve_sweep_91\",\"median_ms\":1.0}\n\
+         {\"bench\":\"latency_calibration\",\"grid_s_per_unit\":2e-7,\"nn_s_per_eval\":3e-5}\n",
+    )
+    .unwrap();
     crate::neurohjr_ok(&[
         &"reproduce",
         &"--quick",
@@ -160,10 +173,114 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         &"1",
         &"--verify",
         &"10",
+        &"--calibration",
+        &cal,
         &"--out",
         &dir,
     ]);
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     assert!(report.training.iter().all(|t| t.cached));
+    assert_eq!((report.grid_s_per_unit, report.nn_s_per_eval), (2e-7, 3e-5));
+    // A refused calibration file stops the command before any work, exit 2, naming the field.
+    std::fs::write(&cal, "{\"grid_s_per_unit\":-1.0,\"nn_s_per_eval\":3e-5}").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_neurohjr"))
+        .args(["reproduce", "--quick", "--calibration"])
+        .arg(&cal)
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("grid_s_per_unit"));
+}
+
+#[test]
+fn calibration_reads_the_bench_line_and_refuses_bad_constants() {
+    let c = LatencyCalibration::parse(
+        "not json\n{\"bench\":\"latency_calibration\",\"median_ms\":300,\
+         \"grid_s_per_unit\":3.5e-8,\"nn_s_per_eval\":1.2e-5,\"runs\":9}",
+    )
+    .unwrap();
+    assert_eq!((c.grid_s_per_unit, c.nn_s_per_eval), (3.5e-8, 1.2e-5));
+    assert_eq!(
+        LatencyCalibration::parse("{\"bench\":\"solve_sweep_91\"}"),
+        Err(CalibrationError::Missing)
+    );
+    for (g, n) in [(0.0, 1e-5), (-1e-8, 1e-5), (1e-8, 1.5), (1e-8, 0.0)] {
+        let text = format!("{{\"grid_s_per_unit\":{g},\"nn_s_per_eval\":{n}}}");
+        assert!(
+            matches!(
+                LatencyCalibration::parse(&text),
+                Err(CalibrationError::OutOfRange { .. })
+            ),
+            "{text}"
+        );
+    }
+    assert!(LatencyCalibration::default().validate().is_ok());
+    let nan = LatencyCalibration {
+        grid_s_per_unit: f64::NAN,
+        nn_s_per_eval: 1e-5,
+    };
+    assert!(nan.validate().is_err());
+}
+
+/// A tiny untrained network (16 units), so that only the evaluation's bookkeeping is tested.
+fn untrained(
+    s: &neurohjr::Scenario,
+    tc: &neurohjr::pinn::TrainConfig,
+) -> neurohjr::pinn::PinnWeights {
+    let mut tc = *tc;
+    tc.model.hidden = 16;
+    neurohjr::pinn::Trainer::new(s, tc, None)
+        .unwrap()
+        .weights()
+        .unwrap()
+}
+
+#[test]
+fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
+    let cfg = ReproduceConfig {
+        runs: 2,
+        preset: neurohjr::pinn::Preset::Interactive,
+        ablation_radii: vec![5.0],
+        verify_k: 2,
+        accuracy_nodes: 31,
+        ..ReproduceConfig::default()
+    };
+    let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {
+        Ok((untrained(s, tc), 0.0, false))
+    };
+    let run = |cfg: &ReproduceConfig| reproduce(cfg, &models, &mut |_, _| {}).unwrap();
+    let a = run(&cfg);
+    let b = run(&cfg);
+    // Same inputs, same runs, to the bit (all but the measured wall time of the computations):
+    // the model does not depend on this machine's speed.
+    let modelled = |r: &Report| {
+        let mut runs = r.runs.clone();
+        for x in &mut runs {
+            x.metrics.compute_s = 0.0;
+        }
+        runs
+    };
+    assert_eq!(modelled(&a), modelled(&b));
+    assert_eq!(a.runs.len(), 3 * 2 * 3);
+    // Twice the constants: the same paths, twice the hold time of every run.
+    let mut cfg2 = cfg.clone();
+    cfg2.calibration.grid_s_per_unit *= 2.0;
+    cfg2.calibration.nn_s_per_eval *= 2.0;
+    let c = run(&cfg2);
+    let mut held = 0;
+    for (x, y) in a.runs.iter().zip(&c.runs) {
+        assert_eq!(x.metrics.path_length_m, y.metrics.path_length_m);
+        assert_eq!(x.metrics.steps, y.metrics.steps);
+        let (h1, h2) = (x.metrics.hold_s, y.metrics.hold_s);
+        assert!((h2 - 2.0 * h1).abs() <= 1e-9 * h2.max(1.0), "{h1} {h2}");
+        held += usize::from(h1 > 0.0);
+    }
+    assert!(held > 0, "some run held for computation");
+    // A bad constant is refused before any work.
+    let mut bad = cfg.clone();
+    bad.calibration.nn_s_per_eval = -1.0;
+    assert!(reproduce(&bad, &models, &mut |_, _| {}).is_err());
 }

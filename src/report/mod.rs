@@ -46,8 +46,9 @@ impl std::str::FromStr for LatencyMode {
 }
 
 /// The modelled latency's constants: seconds per unit of work. The defaults were calibrated
-/// once on the development machine (2 cores, x86-64; 2026-12-15, the median of the 9 runs of
-/// `neurohjr bench --only latency_calibration` on an otherwise idle machine); pass your own with
+/// once on the development machine (2 cores, x86-64, otherwise idle; 2026-12-15: three runs of
+/// `neurohjr bench --only latency_calibration`, each the median of 9, gave 3.21 / 3.24 / 3.21e-8
+/// s per node update and 1.58 / 1.60 / 1.61e-5 s per evaluation); pass your own with
 /// `reproduce --calibration FILE` (that command's output line).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LatencyCalibration {
@@ -69,7 +70,7 @@ impl Default for LatencyCalibration {
 /// [`LatencyCalibration::default`]'s seconds per grid node update.
 const CALIBRATED_GRID_S_PER_UNIT: f64 = 3.2e-8;
 /// [`LatencyCalibration::default`]'s seconds per network evaluation.
-const CALIBRATED_NN_S_PER_EVAL: f64 = 7.6e-6;
+const CALIBRATED_NN_S_PER_EVAL: f64 = 1.6e-5;
 
 /// Why a latency calibration was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

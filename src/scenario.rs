@@ -156,6 +156,11 @@ impl Scenario {
         self.obstacle_radius + self.safety_margin
     }
 
+    /// Whether `p` lies in the world rectangle [0, W] × [0, H] (false for NaN).
+    pub fn contains(&self, p: Point) -> bool {
+        (0.0..=self.world[0]).contains(&p[0]) && (0.0..=self.world[1]).contains(&p[1])
+    }
+
     /// Parses and validates a scenario from JSON text.
     pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
         let s: Scenario =

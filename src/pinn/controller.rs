@@ -2,7 +2,7 @@
 
 use super::PinnWeights;
 use crate::dynamics::{BoxDynamics, segment_unsafe_distance, unsafe_distance};
-use crate::scenario::Point;
+use crate::scenario::{Point, Scenario};
 use crate::sim::controllers::straight_control;
 use crate::sim::{ControlOutput, Controller, Mode, Observation};
 
@@ -33,8 +33,9 @@ pub struct NeuroHjrSettings {
     pub filter_band: f64,
     /// One-step safety check against the sensed obstacles, the same check the grid policy makes:
     /// where the network's command would step into a sensed unsafe disc (or deeper into one),
-    /// the safe direction of [`SHIELD_DIRECTIONS`] closest to it is driven instead, and the step
-    /// is recorded as [`Mode::Shield`]. Default true; false shows the network alone.
+    /// or out of the world, the safe direction of [`SHIELD_DIRECTIONS`] closest to it is driven
+    /// instead, and the step is recorded as [`Mode::Shield`]. Default true; false shows the
+    /// network alone.
     pub shield: bool,
 }
 
@@ -135,14 +136,19 @@ impl NeuroHjrController {
 
 impl NeuroHjrController {
     /// The one-step safety check: `u` if its step from `p` keeps out of the sensed unsafe discs
-    /// (or, from inside one, gets no deeper), else the closest safe direction of
-    /// [`SHIELD_DIRECTIONS`] at the full box speed, else a stop. The flag says whether `u` was
-    /// replaced.
-    fn shield(&self, p: Point, u: Point, known: &[Point], rd: f64) -> (Point, bool) {
+    /// (or, from inside one, gets no deeper) and inside the world (when it starts there), else
+    /// the closest safe direction of [`SHIELD_DIRECTIONS`] at the full box speed, else a stop.
+    /// The flag says whether `u` was replaced.
+    fn shield(&self, p: Point, u: Point, map: &Scenario) -> (Point, bool) {
+        let known = &map.obstacles;
+        let rd = map.unsafe_radius();
         let here = unsafe_distance(p, known, rd);
+        let inside = map.contains(p);
         let safe = |u: Point| {
             let q = self.dynamics.step(p, u);
-            if here >= 0.0 {
+            if inside && !map.contains(q) {
+                false
+            } else if here >= 0.0 {
                 segment_unsafe_distance(p, q, known, rd) >= 0.0
             } else {
                 unsafe_distance(q, known, rd) > here
@@ -214,7 +220,7 @@ impl Controller for NeuroHjrController {
             let filtered = self.filter(u, v, g, p, obs.map.goal);
             let u = self.full_speed(filtered);
             let (u, vetoed) = if self.settings.shield {
-                self.shield(p, u, known, rd)
+                self.shield(p, u, obs.map)
             } else {
                 (u, false)
             };

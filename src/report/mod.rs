@@ -257,6 +257,9 @@ pub struct VerifyRow {
     /// Steps the safety check replaced, over all K rollouts.
     #[serde(default)]
     pub shielded_steps: usize,
+    /// Rollouts that left the world rectangle.
+    #[serde(default)]
+    pub left_world: usize,
 }
 
 /// Training cost of one network (offline compute, reported, never hidden).
@@ -516,7 +519,7 @@ pub fn verify(
             ..Default::default()
         };
         let m = rollout(s, *p, None, &mut c, &rc).metrics;
-        (m.violated, m.reached, m.shielded_steps)
+        (m.violated, m.reached, m.shielded_steps, m.left_world)
     });
     let violations = results.iter().filter(|r| r.0).count();
     VerifyRow {
@@ -528,6 +531,7 @@ pub fn verify(
         beta: cfg.beta,
         shield,
         shielded_steps: results.iter().map(|r| r.2).sum(),
+        left_world: results.iter().filter(|r| r.3).count(),
     }
 }
 

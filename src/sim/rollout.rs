@@ -82,6 +82,10 @@ pub struct Metrics {
     /// Steps whose command the controller's own safety check replaced ([`Mode::Shield`]).
     #[serde(default)]
     pub shielded_steps: usize,
+    /// Left the world rectangle [0, W] × [0, H] at some step (the run goes on; the networks are
+    /// trained on the world only, and the grid solver knows nothing outside it).
+    #[serde(default)]
+    pub left_world: bool,
     /// Why the run ended, when the goal was not reached.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<Reason>,
@@ -89,11 +93,11 @@ pub struct Metrics {
 
 impl std::fmt::Display for Metrics {
     /// One line: `reached=… collided=… violated=… time=… s length=… m min_clearance=… m
-    /// compute=… s vetoed=…`.
+    /// compute=… s vetoed=… left_world=…`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "reached={} collided={} violated={} time={:.1} s length={:.2} m min_clearance={:.3} m compute={:.3} s vetoed={}",
+            "reached={} collided={} violated={} time={:.1} s length={:.2} m min_clearance={:.3} m compute={:.3} s vetoed={} left_world={}",
             self.reached,
             self.collided,
             self.violated,
@@ -101,7 +105,8 @@ impl std::fmt::Display for Metrics {
             self.path_length_m,
             self.min_clearance_m,
             self.compute_s,
-            self.shielded_steps
+            self.shielded_steps,
+            self.left_world
         )
     }
 }
@@ -162,6 +167,7 @@ pub fn rollout(
         hold_s: 0.0,
         replans: 0,
         shielded_steps: 0,
+        left_world: !world.contains(p),
         reason: None,
     };
     let mut trace = vec![TraceStep {
@@ -223,6 +229,7 @@ pub fn rollout(
         if c < 0.0 {
             m.violated = true;
         }
+        m.left_world |= !world.contains(q);
         p = q;
         m.steps += 1;
         // Counted, not summed, so that 436 steps are 43.6 s exactly.

@@ -296,6 +296,52 @@ fn safety_check_keeps_an_untrained_network_out_of_the_sensed_discs() {
 }
 
 #[test]
+fn safety_check_keeps_the_vehicle_in_the_world() {
+    // Untrained networks near the bottom-left corner, where an obstacle makes the controller
+    // switch to the network at once: the network alone drives some of them out of the world,
+    // which the rollout records; with the check every step stays inside.
+    use neurohjr::sim::{RolloutConfig, rollout};
+    let s = Scenario {
+        obstacles: vec![[5.0, 3.5]],
+        ..Scenario::builtin("scenario-1").unwrap()
+    };
+    s.validate().unwrap();
+    let rc = RolloutConfig {
+        max_time: 60.0,
+        ..Default::default()
+    };
+    let mut left_alone = 0;
+    for seed in 0..8 {
+        let w = PinnWeights::from_model(
+            &PinnModel::init(&ModelConfig::default(), seed, &Device::flex()),
+            ModelConfig::default(),
+            String::new(),
+            0,
+        )
+        .unwrap();
+        for shield in [true, false] {
+            let settings = NeuroHjrSettings {
+                shield,
+                ..NeuroHjrSettings::default()
+            };
+            let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
+            let rec = rollout(&s, s.start, None, &mut c, &rc);
+            let outside = rec.trace.iter().any(|t| !s.contains(t.p));
+            assert_eq!(outside, rec.metrics.left_world, "seed {seed}");
+            if shield {
+                assert!(!outside, "seed {seed}: left the world with the check on");
+            } else {
+                left_alone += usize::from(outside);
+            }
+        }
+    }
+    assert!(
+        left_alone > 0,
+        "no untrained network left the world: the test shows nothing"
+    );
+}
+
+#[test]
 fn batched_field_matches_single_queries() {
     let device = Device::flex();
     let cfg = ModelConfig::default();

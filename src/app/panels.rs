@@ -436,13 +436,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             for (c, rec) in &app.runs {
                 let m = &rec.metrics;
                 ui.colored_label(c.color(), c.name());
-                let reached = if m.reached { "yes" } else { "no" };
-                if m.left_world {
-                    ui.label(format!("{reached}*"))
-                        .on_hover_text("* the vehicle left the world at some step");
-                } else {
-                    ui.label(reached);
-                }
+                reached_label(ui, m);
                 ui.label(format!("{:.1}", m.time_s));
                 ui.label(format!("{:.1}", m.path_length_m));
                 ui.label(format!("{:.2}", m.min_clearance_m));
@@ -453,6 +447,17 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.end_row();
             }
         });
+    }
+}
+
+/// "yes" / "no", with a `*` (explained on hover) when the vehicle left the world.
+fn reached_label(ui: &mut Ui, m: &Metrics) {
+    let reached = if m.reached { "yes" } else { "no" };
+    if m.left_world {
+        ui.label(format!("{reached}*"))
+            .on_hover_text("* the vehicle left the world at some step");
+    } else {
+        ui.label(reached);
     }
 }
 
@@ -538,13 +543,7 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             for (rho, c, m) in &app.sweep {
                 ui.label(format!("{rho:.0}"));
                 ui.label(c.name());
-                let reached = if m.reached { "yes" } else { "no" };
-                if m.left_world {
-                    ui.label(format!("{reached}*"))
-                        .on_hover_text("* the vehicle left the world at some step");
-                } else {
-                    ui.label(reached);
-                }
+                reached_label(ui, m);
                 ui.label(format!("{:.1}", m.time_s));
                 ui.label(format!("{:.1}", m.path_length_m));
                 ui.end_row();

@@ -111,7 +111,15 @@ fn reproduce_quick_writes_complete_consistent_tables() {
                 .count()
                 .to_string()
         );
+        assert_eq!(
+            row[7],
+            runs.iter()
+                .filter(|r| r.metrics.left_world)
+                .count()
+                .to_string()
+        );
     }
+    assert_eq!(safety[0][7], "left the world");
     for name in [
         "table1",
         "table2",

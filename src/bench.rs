@@ -95,13 +95,12 @@ pub fn latency_calibration(runs: usize) -> String {
         grid.push(m.grid_s_per_unit);
         nn.push(m.nn_s_per_eval);
     }
-    let min_ms = ms.iter().copied().fold(f64::INFINITY, f64::min);
-    let n = ms.len();
+    let median_ms = median(&mut ms);
     serde_json::json!({
         "bench": LATENCY_CALIBRATION,
-        "median_ms": median(&mut ms),
-        "min_ms": min_ms,
-        "runs": n,
+        "median_ms": median_ms,
+        "min_ms": ms[0],
+        "runs": ms.len(),
         "grid_s_per_unit": median(&mut grid),
         "nn_s_per_eval": median(&mut nn),
     })
@@ -116,7 +115,7 @@ pub struct UnknownBench(pub String);
 /// Runs all benchmarks (or only `only`), handing each JSON line to `emit`.
 pub fn run(only: Option<&str>, emit: &mut dyn FnMut(String)) -> Result<(), UnknownBench> {
     let mut all = grid_benches();
-    if only.is_none_or(|o| !o.starts_with("solve_")) {
+    if only.is_none_or(|o| !o.starts_with("solve_") && o != LATENCY_CALIBRATION) {
         all.extend(pinn_benches());
     }
     let mut any = false;

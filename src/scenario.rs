@@ -231,7 +231,7 @@ impl Scenario {
         }
         let [w, h] = self.world;
         let inside = |field: &str, p: Point| {
-            if (0.0..=w).contains(&p[0]) && (0.0..=h).contains(&p[1]) {
+            if self.contains(p) {
                 Ok(())
             } else {
                 Err(ScenarioError::OutsideWorld {

@@ -113,13 +113,6 @@ fn hit(s: &Scenario, p: Point, pick: f64) -> Option<Drag> {
         .map(|(i, _)| Drag::Obstacle(i))
 }
 
-fn inside_world(s: &Scenario, p: Point) -> bool {
-    p[0].is_finite()
-        && p[1].is_finite()
-        && (0.0..=s.world[0]).contains(&p[0])
-        && (0.0..=s.world[1]).contains(&p[1])
-}
-
 fn fmt_point(p: Point) -> String {
     format!("({:.2}, {:.2})", p[0], p[1])
 }
@@ -340,7 +333,7 @@ fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
                 }
                 Drag::Pan => {}
             }
-            if !inside_world(&s, wp) {
+            if !s.contains(wp) {
                 app.refuse("refused: the point would leave the world");
             } else {
                 match s.validate() {
@@ -381,7 +374,7 @@ fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
                 if app.view.tool == Tool::Move && hit(&app.state.scenario, wp, pick).is_some() {
                     return;
                 }
-                if !inside_world(&app.state.scenario, wp) {
+                if !app.state.scenario.contains(wp) {
                     app.refuse("refused: obstacles must lie inside the world");
                     return;
                 }
@@ -488,7 +481,7 @@ fn hover(app: &NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
     }
     let wp = xf.to_world(p);
     let s = &app.state.scenario;
-    if !inside_world(s, wp) {
+    if !s.contains(wp) {
         return;
     }
     let clip = super::train_config(&app.state).sampling.value_clip;

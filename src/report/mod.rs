@@ -278,13 +278,9 @@ pub struct TrainRow {
 /// Everything a reproduction measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
-    /// The settings.
+    /// The settings (with the modelled latency's constants in `config.calibration`).
     pub config: ReproduceConfig,
-    /// Modelled latency: seconds per grid node update (the configured calibration).
-    pub grid_s_per_unit: f64,
-    /// Modelled latency: seconds per network evaluation (the configured calibration).
-    pub nn_s_per_eval: f64,
-    /// The same constants measured on this machine at the start of the run, for comparison
+    /// The latency constants measured on this machine at the start of the run, for comparison
     /// (not used by the model).
     pub measured_here: LatencyCalibration,
     /// Every run.
@@ -339,8 +335,7 @@ pub fn perturbation(
             s.start[0] + (rng.random::<f64>() * 2.0 - 1.0) * cfg.start_jitter,
             s.start[1] + (rng.random::<f64>() * 2.0 - 1.0) * cfg.start_jitter,
         ];
-        let inside = (0.0..=s.world[0]).contains(&c[0]) && (0.0..=s.world[1]).contains(&c[1]);
-        if inside && unsafe_distance(c, &s.obstacles, rd) >= 0.0 {
+        if s.contains(c) && unsafe_distance(c, &s.obstacles, rd) >= 0.0 {
             start = c;
             break;
         }
@@ -382,7 +377,6 @@ fn monte_carlo(
     w: &PinnWeights,
     cfg: &ReproduceConfig,
     rho: f64,
-    consts: (f64, f64),
 ) -> Vec<RunRow> {
     let idx: Vec<usize> = (0..cfg.runs).collect();
     let rows = par_map(&idx, |&k| {
@@ -399,7 +393,7 @@ fn monte_carlo(
                         },
                         Default::default(),
                     )),
-                    consts.1,
+                    cfg.calibration.nn_s_per_eval,
                 ),
                 _ => (
                     Box::new(HjrController::new(
@@ -409,7 +403,7 @@ fn monte_carlo(
                         },
                         Default::default(),
                     )),
-                    consts.0,
+                    cfg.calibration.grid_s_per_unit,
                 ),
             };
             let rc = RolloutConfig {
@@ -566,14 +560,10 @@ pub fn reproduce(
         weights.push((name.to_string(), s, w));
     }
     let measured_here = LatencyCalibration::measure(&weights[0].2);
-    let consts = (
-        cfg.calibration.grid_s_per_unit,
-        cfg.calibration.nn_s_per_eval,
-    );
     let mut runs = Vec::new();
     for (i, (name, s, w)) in weights.iter().enumerate() {
         progress(&format!("Monte Carlo {name}"), 0.3 + 0.1 * i as f64);
-        runs.extend(monte_carlo(name, s, w, cfg, cfg.sensor_radius, consts));
+        runs.extend(monte_carlo(name, s, w, cfg, cfg.sensor_radius));
     }
     if let Some((name, s, w)) = weights.iter().find(|(n, _, _)| *n == cfg.ablation_scenario) {
         for (i, rho) in cfg.ablation_radii.iter().enumerate() {
@@ -581,7 +571,7 @@ pub fn reproduce(
                 continue;
             }
             progress(&format!("sensor radius {rho} m"), 0.6 + 0.05 * i as f64);
-            runs.extend(monte_carlo(name, s, w, cfg, *rho, consts));
+            runs.extend(monte_carlo(name, s, w, cfg, *rho));
         }
     }
     let mut accuracy_rows = Vec::new();
@@ -605,8 +595,6 @@ pub fn reproduce(
     progress("done", 1.0);
     Ok(Report {
         config: cfg.clone(),
-        grid_s_per_unit: consts.0,
-        nn_s_per_eval: consts.1,
         measured_here,
         runs,
         accuracy: accuracy_rows,

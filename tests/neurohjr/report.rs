@@ -162,8 +162,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     }
     // The modelled latency used the fixed calibration, not this machine's measurement.
     let default = LatencyCalibration::default();
-    assert_eq!(report.grid_s_per_unit, default.grid_s_per_unit);
-    assert_eq!(report.nn_s_per_eval, default.nn_s_per_eval);
+    assert_eq!(report.config.calibration, default);
     assert!(report.measured_here.validate().is_ok());
     // A second run takes the networks from the cache, and the constants from a calibration file
     // (the whole output of `bench`, of which one line is the calibration).
@@ -189,7 +188,8 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     assert!(report.training.iter().all(|t| t.cached));
-    assert_eq!((report.grid_s_per_unit, report.nn_s_per_eval), (2e-7, 3e-5));
+    let used = report.config.calibration;
+    assert_eq!((used.grid_s_per_unit, used.nn_s_per_eval), (2e-7, 3e-5));
     // A refused calibration file stops the command before any work, exit 2, naming the field.
     std::fs::write(&cal, "{\"grid_s_per_unit\":-1.0,\"nn_s_per_eval\":3e-5}").unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_neurohjr"))

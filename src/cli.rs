@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use neurohjr::hjr::{self, Method, SolveSettings};
 use neurohjr::pinn::{
-    NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, TrainConfig, Trainer,
+    NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, SwitchRule, TrainConfig, Trainer,
 };
 use neurohjr::report::{LatencyMode, ReproduceConfig};
 use neurohjr::scenario::{Placement, Scenario};
@@ -67,6 +67,11 @@ enum Command {
         /// Turn off the `neurohjr` controller's one-step safety check (the network alone).
         #[arg(long)]
         no_safety_check: bool,
+        /// When the `neurohjr` controller switches to the network: verge (the next straight step
+        /// would enter a sensed unsafe disc) | sense (a sensed unsafe disc blocks the straight
+        /// line to the goal).
+        #[arg(long, default_value = "verge")]
+        switch: SwitchRule,
     },
     /// Train the NeuroHJR network on a scenario and save the weights (JSON).
     Train {
@@ -123,6 +128,10 @@ enum Command {
         /// latency_calibration` (default: the constants calibrated on the development machine).
         #[arg(long)]
         calibration: Option<PathBuf>,
+        /// NeuroHJR's switching rule in Tables I, II, safety and verification: verge | sense
+        /// (Table III shows both).
+        #[arg(long, default_value = "verge")]
+        switch: SwitchRule,
     },
     /// Write a built-in or random scenario as JSON.
     Scenario {
@@ -218,6 +227,7 @@ fn train_with_progress(s: &Scenario, cfg: TrainConfig) -> Result<PinnWeights, St
 }
 
 /// The `reproduce` command: trains (or loads cached) networks, runs everything, writes tables.
+#[allow(clippy::too_many_arguments)]
 fn reproduce_cmd(
     runs: Option<usize>,
     latency: LatencyMode,
@@ -226,12 +236,14 @@ fn reproduce_cmd(
     verify: Option<usize>,
     preset: Option<Preset>,
     calibration: Option<PathBuf>,
+    switch: SwitchRule,
 ) -> Result<(), String> {
     let mut cfg = if quick {
         ReproduceConfig::quick()
     } else {
         ReproduceConfig::default()
     };
+    cfg.switch = switch;
     cfg.latency = latency;
     if let Some(r) = runs {
         cfg.runs = r;
@@ -400,6 +412,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             json,
             model,
             no_safety_check,
+            switch,
         } => {
             let s = load_scenario(&scenario)?;
             if !(sensor_radius.is_finite() && sensor_radius >= 0.0) {
@@ -434,6 +447,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                         w,
                         NeuroHjrSettings {
                             shield: !no_safety_check,
+                            switch,
                             ..NeuroHjrSettings::default()
                         },
                         cfg.dynamics,
@@ -501,7 +515,17 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             verify,
             preset,
             calibration,
-        } => reproduce_cmd(runs, latency, out, quick, verify, preset, calibration),
+            switch,
+        } => reproduce_cmd(
+            runs,
+            latency,
+            out,
+            quick,
+            verify,
+            preset,
+            calibration,
+            switch,
+        ),
         Command::Scenario {
             builtin,
             random,

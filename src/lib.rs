@@ -11,6 +11,7 @@ pub mod bench;
 pub mod pinn;
 pub mod report;
 pub mod share;
+pub mod worker;
 
 #[cfg(feature = "app")]
 pub mod app;

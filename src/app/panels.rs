@@ -1,11 +1,12 @@
 //! The side panels: world settings, layers, training, runs, Monte Carlo, import/export.
 
 use super::view::Tool;
-use super::{Ctrl, Layer, NeuroHjrApp, log_line, platform, plot};
+use super::{Layer, NeuroHjrApp, kind_color, platform, plot};
 use crate::hjr::Method;
+use crate::pinn::SwitchRule;
 use crate::report::mean_std;
 use crate::scenario::{MAX_OBSTACLES, Placement, Scenario, random_obstacles};
-use crate::sim::Metrics;
+use crate::sim::{ControllerKind, Metrics};
 use egui::{Color32, RichText, Ui};
 
 /// Title, status line, sharing and export buttons.
@@ -33,11 +34,11 @@ pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 );
                 report(app, r);
             }
-            let has_w = app.weights.is_some();
+            let has_w = app.train.weights.is_some();
             if ui
                 .add_enabled(has_w, egui::Button::new("Export weights"))
                 .clicked()
-                && let Some(w) = &app.weights
+                && let Some(w) = &app.train.weights
             {
                 let r = platform::save_file(
                     "neurohjr-weights.json",
@@ -55,6 +56,19 @@ pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
             }
             ui.separator();
             ui.label(format!("{:.0} fps", app.meters.fps()));
+            if !app.worker.is_ready() && app.worker.stopped().is_none() {
+                ui.label(RichText::new("starting the compute worker…").weak());
+            }
+            if app.worker.stopped().is_some() {
+                ui.separator();
+                if ui
+                    .button(RichText::new("Restart worker").color(Color32::from_rgb(240, 120, 90)))
+                    .on_hover_text("the compute worker stopped: start a new one with this state")
+                    .clicked()
+                {
+                    app.restart_worker();
+                }
+            }
         });
         if let Some(m) = &app.message {
             let color = if m.error {
@@ -119,8 +133,7 @@ fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         .add(egui::Slider::new(&mut rho, 1.0..=15.0).text("ρ sensor (m)"))
         .changed()
     {
-        app.state.sensor_range = rho;
-        app.runs.clear();
+        app.set_sensor_range(rho);
     }
     ui.horizontal(|ui| {
         ui.label("seed");
@@ -227,7 +240,6 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         app.state.preset = preset;
         app.state.epochs = c.epochs;
         app.state.lr = c.lr;
-        app.rebuild_trainer();
     }
     ui.horizontal(|ui| {
         ui.label("epochs");
@@ -244,32 +256,31 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             .changed()
         {
             app.state.lr = lr;
-            if let Some(t) = app.trainer.as_mut() {
-                t.set_lr(lr);
-            }
         }
     });
     ui.horizontal(|ui| {
         ui.label("N_c");
-        let a = ui.add(egui::DragValue::new(&mut app.state.n_collocation).range(100..=50_000));
+        ui.add(egui::DragValue::new(&mut app.state.n_collocation).range(100..=50_000));
         ui.label("N_b");
-        let b = ui.add(egui::DragValue::new(&mut app.state.n_boundary).range(0..=50_000));
-        if (a.drag_stopped() || a.lost_focus()) || (b.drag_stopped() || b.lost_focus()) {
-            app.rebuild_trainer();
-        }
+        ui.add(egui::DragValue::new(&mut app.state.n_boundary).range(0..=50_000));
     });
-    ui.add(
-        egui::Slider::new(&mut app.budget_ms, 5.0..=200.0)
-            .text("ms per frame")
-            .logarithmic(true),
-    );
     ui.horizontal(|ui| {
-        let label = if app.training { "Pause" } else { "Train" };
+        ui.checkbox(&mut app.live_retrain, "live retrain")
+            .on_hover_text(
+                "after every edit, train on from the current weights for this many steps",
+            );
+        ui.add_enabled(
+            app.live_retrain,
+            egui::DragValue::new(&mut app.retrain_steps)
+                .range(1..=20_000)
+                .suffix(" steps"),
+        );
+    });
+    ui.horizontal(|ui| {
+        let label = if app.train.training { "Pause" } else { "Train" };
         if ui.button(label).clicked() {
-            if app.training {
-                app.training = false;
-                app.snapshot();
-                log_line("train paused");
+            if app.train.training {
+                app.pause_training();
             } else {
                 app.start_training();
             }
@@ -278,24 +289,17 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             .button("Step")
             .on_hover_text("one optimiser step")
             .clicked()
-            && app.ensure_trainer()
         {
-            if let Some(t) = app.trainer.as_mut() {
-                t.step(1);
-            }
-            app.snapshot();
+            app.step_training();
         }
         if ui.button("Reset").clicked() {
             app.reset_training();
         }
     });
-    let epoch = app
-        .trainer
-        .as_ref()
-        .map_or(app.weights.as_ref().map_or(0, |w| w.epochs), |t| t.epoch);
-    let target = app.state.epochs.max(1);
-    let rate = app.meters.epochs_per_s();
-    let eta = if app.training && rate > 0.0 && epoch < target {
+    let epoch = app.train.epoch;
+    let target = app.train.target.max(app.state.epochs).max(1);
+    let rate = app.train.epochs_per_s;
+    let eta = if app.train.training && rate > 0.0 && epoch < target {
         format!(", ETA {:.0} s", (target - epoch) as f64 / rate)
     } else {
         String::new()
@@ -304,13 +308,23 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         egui::ProgressBar::new((epoch as f32 / target as f32).min(1.0))
             .text(format!("epoch {epoch} / {target}{eta}")),
     );
-    if app.training {
-        ui.label(RichText::new(format!("{rate:.1} epochs/s")).weak());
+    if app.train.training {
+        ui.label(
+            RichText::new(format!(
+                "{rate:.1} epochs/s in the worker ({:.1} ms a step)",
+                app.train.step_ms
+            ))
+            .weak(),
+        );
     }
-    if let Some(t) = &app.trainer {
-        let h = &t.history;
-        let wg = t.config().weights.goal;
-        let umax = t.config().model.u_max;
+    if let Some(msg) = app.worker.stopped() {
+        ui.label(RichText::new(msg).color(Color32::from_rgb(230, 80, 60)));
+    }
+    if !app.train.history.is_empty() {
+        let h = &app.train.history;
+        let c = super::train_config(&app.state);
+        let wg = c.weights.goal;
+        let umax = c.model.u_max;
         let series = [
             plot::Series {
                 name: "total",
@@ -376,21 +390,45 @@ pub fn right_panel(app: &mut NeuroHjrApp, ui: &mut Ui) {
 fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Run");
     ui.horizontal(|ui| {
-        for (k, c) in Ctrl::ALL.into_iter().enumerate() {
-            ui.checkbox(&mut app.run_enabled[k], c.name());
+        for c in ControllerKind::ALL {
+            let mut on = app.run_settings.controllers.contains(&c);
+            if ui.checkbox(&mut on, c.name()).changed() {
+                let was = app.run_settings.controllers.clone();
+                app.run_settings.controllers = ControllerKind::ALL
+                    .into_iter()
+                    .filter(|k| if *k == c { on } else { was.contains(k) })
+                    .collect();
+            }
         }
     });
+    let rs = &mut app.run_settings;
     ui.horizontal(|ui| {
         egui::ComboBox::from_label("grid method")
-            .selected_text(app.hjr_method.name())
+            .selected_text(rs.hjr_method.name())
             .show_ui(ui, |ui| {
-                ui.selectable_value(&mut app.hjr_method, Method::Sweep, "sweep (fast)");
-                ui.selectable_value(&mut app.hjr_method, Method::Levelset, "levelset (slow)");
+                ui.selectable_value(&mut rs.hjr_method, Method::Sweep, "sweep (fast)");
+                ui.selectable_value(&mut rs.hjr_method, Method::Levelset, "levelset (slow)");
             });
-        ui.checkbox(&mut app.latency_measured, "hold while computing")
+        ui.checkbox(&mut rs.latency_measured, "hold while computing")
             .on_hover_text("measured latency: the vehicle waits while a controller computes");
     });
-    ui.checkbox(&mut app.shield, "NeuroHJR safety check")
+    ui.horizontal(|ui| {
+        egui::ComboBox::from_label("NeuroHJR switch")
+            .selected_text(rs.switch.name())
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut rs.switch, SwitchRule::Verge, "verge")
+                    .on_hover_text("switch when the next straight step would enter an unsafe disc");
+                ui.selectable_value(&mut rs.switch, SwitchRule::Sense, "sense")
+                    .on_hover_text(
+                        "switch as soon as a sensed unsafe disc blocks the straight line to the goal",
+                    );
+            });
+        ui.checkbox(&mut rs.live, "live runs").on_hover_text(
+            "recompute the routes by themselves: NeuroHJR's on every new network, the others on \
+             every edit",
+        );
+    });
+    ui.checkbox(&mut rs.safety_check, "NeuroHJR safety check")
         .on_hover_text(
             "one-step check against the sensed obstacles, as the grid policy makes: a command that \
          would enter an unsafe disc is replaced by the nearest safe direction (green on the \
@@ -398,27 +436,33 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         );
     ui.horizontal(|ui| {
         if ui.button("Run").clicked() {
-            app.run_all();
+            app.run_now();
         }
-        let label = if app.playing { "Pause" } else { "Play" };
+        let label = if app.runs.playing { "Pause" } else { "Play" };
         if ui.button(label).on_hover_text("play / pause").clicked() {
-            app.playing = !app.playing;
+            app.runs.toggle_play();
         }
         if ui.button("Step").on_hover_text("advance 1 s").clicked() {
-            app.playing = false;
-            app.playhead += 1.0;
+            let r = &mut app.runs;
+            r.playing = false;
+            r.playhead = if r.playhead.is_finite() {
+                r.playhead + 1.0
+            } else {
+                0.0
+            };
         }
         if ui.button("Rewind").on_hover_text("back to t = 0").clicked() {
-            app.playhead = 0.0;
+            app.runs.playhead = 0.0;
         }
         ui.add(
-            egui::Slider::new(&mut app.speed, 0.5..=40.0)
+            egui::Slider::new(&mut app.runs.speed, 0.5..=40.0)
                 .text("speed")
                 .logarithmic(true),
         );
     });
-    if !app.runs.is_empty() {
-        ui.label(format!("t = {:.1} s", app.playhead));
+    if !app.runs.runs.is_empty() {
+        let t = app.runs.playhead.min(app.runs.end_time());
+        ui.label(format!("t = {t:.1} s"));
         egui::Grid::new("metrics").striped(true).show(ui, |ui| {
             for h in [
                 "",
@@ -433,9 +477,9 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.strong(h);
             }
             ui.end_row();
-            for (c, rec) in &app.runs {
+            for (c, rec) in &app.runs.runs {
                 let m = &rec.metrics;
-                ui.colored_label(c.color(), c.name());
+                ui.colored_label(kind_color(*c), c.name());
                 reached_label(ui, m);
                 ui.label(format!("{:.1}", m.time_s));
                 ui.label(format!("{:.1}", m.path_length_m));
@@ -479,7 +523,7 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Monte Carlo (this world)");
     ui.horizontal(|ui| {
         ui.label("runs");
-        ui.add(egui::DragValue::new(&mut app.mc_runs).range(1..=1000));
+        ui.add(egui::DragValue::new(&mut app.runs.mc_runs).range(1..=1000));
         if ui.button("Start").clicked() {
             app.start_monte_carlo();
         }
@@ -487,13 +531,18 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             app.sensor_sweep();
         }
     });
-    if let Some(mc) = &app.mc {
+    if let Some(mc) = &app.runs.mc {
+        let done = mc.results.len();
         ui.add(
-            egui::ProgressBar::new(mc.done as f32 / mc.runs.max(1) as f32)
-                .text(format!("{} / {} runs", mc.done, mc.runs)),
+            egui::ProgressBar::new(done as f32 / mc.runs.max(1) as f32)
+                .text(format!("{done} / {} runs, {:.0} s", mc.runs, mc.seconds)),
         );
-        let nn: Vec<&Metrics> = mc.results.iter().filter_map(|r| r.0.as_ref()).collect();
-        let hj: Vec<&Metrics> = mc.results.iter().map(|r| &r.1).collect();
+        let nn: Vec<&Metrics> = mc
+            .results
+            .iter()
+            .filter_map(|r| r.neurohjr.as_ref())
+            .collect();
+        let hj: Vec<&Metrics> = mc.results.iter().map(|r| &r.hjr).collect();
         egui::Grid::new("mc").striped(true).show(ui, |ui| {
             for h in ["", "time s", "length m", "reached", "coll.", "viol."] {
                 ui.strong(h);
@@ -534,15 +583,16 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             ));
         }
     }
-    if !app.sweep.is_empty() {
+    if !app.runs.sweep.is_empty() {
         egui::Grid::new("sweep").striped(true).show(ui, |ui| {
             for h in ["ρ m", "method", "reached", "time s", "length m"] {
                 ui.strong(h);
             }
             ui.end_row();
-            for (rho, c, m) in &app.sweep {
-                ui.label(format!("{rho:.0}"));
-                ui.label(c.name());
+            for row in &app.runs.sweep {
+                let m = &row.metrics;
+                ui.label(format!("{:.0}", row.radius));
+                ui.label(row.kind.name());
                 reached_label(ui, m);
                 ui.label(format!("{:.1}", m.time_s));
                 ui.label(format!("{:.1}", m.path_length_m));

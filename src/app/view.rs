@@ -1,9 +1,9 @@
 //! The world view: heatmap, obstacles, start/goal, trajectories and vehicles; drag to edit.
 
-use super::{Ctrl, Layer, NeuroHjrApp, heat, log_line};
+use super::{Layer, NeuroHjrApp, heat, kind_color, log_line};
 use crate::pinn::v_true;
 use crate::scenario::{Point, Scenario, dist};
-use crate::sim::Mode;
+use crate::sim::{ControllerKind, Mode, RunEvent, RunRecord};
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Shape, Stroke, Ui, Vec2, pos2};
 
 /// What a click in the world does.
@@ -133,7 +133,7 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
         scale: base * app.view.zoom,
     };
     let world_rect = Rect::from_two_pos(xf.to_screen([0.0, 0.0]), xf.to_screen([w, h]));
-    app.shot_rect = Some(area);
+    app.io.shot_rect = Some(area);
     if app.view.logged_rect != Some(world_rect) {
         app.view.logged_rect = Some(world_rect);
         log_line(&format!(
@@ -183,15 +183,35 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
         }
     }
     let rd = s.unsafe_radius();
+    // What the vehicle knows at the playhead: obstacles its sensor has revealed are solid, the
+    // others faded (NeuroHJR's run when there is one, else the first shown).
+    let focus = app
+        .runs
+        .runs
+        .iter()
+        .find(|(k, _)| *k == ControllerKind::NeuroHjr)
+        .or(app.runs.runs.first());
+    let known = focus.map(|(_, r)| sensed_by(r, app.runs.playhead, s.obstacles.len()));
     for (k, o) in s.obstacles.iter().enumerate() {
         let c = xf.to_screen(*o);
-        painter.circle(
-            c,
-            xf.len(rd),
-            Color32::from_rgba_unmultiplied(220, 60, 60, 40),
-            Stroke::new(1.0, Color32::from_rgb(200, 50, 50)),
-        );
-        painter.circle_filled(c, xf.len(s.obstacle_radius), Color32::from_gray(70));
+        let seen = known
+            .as_ref()
+            .is_none_or(|kn| kn.get(k).copied().unwrap_or(true));
+        let (fill, edge, body) = if seen {
+            (
+                Color32::from_rgba_unmultiplied(220, 60, 60, 40),
+                Color32::from_rgb(200, 50, 50),
+                Color32::from_gray(70),
+            )
+        } else {
+            (
+                Color32::from_rgba_unmultiplied(220, 60, 60, 12),
+                Color32::from_rgba_unmultiplied(200, 50, 50, 90),
+                Color32::from_rgba_unmultiplied(70, 70, 70, 70),
+            )
+        };
+        painter.circle(c, xf.len(rd), fill, Stroke::new(1.0, edge));
+        painter.circle_filled(c, xf.len(s.obstacle_radius), body);
         if app.view.drag == Some(Drag::Obstacle(k)) {
             painter.circle_stroke(c, xf.len(rd) + 2.0, Stroke::new(2.0, Color32::YELLOW));
         }
@@ -219,22 +239,46 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
 
     // Trajectories, coloured by the active mode; vehicles at the playhead with their sensor.
     // Grid HJR first (wider), NeuroHJR on top where the two share a path.
-    for (c, rec) in app.runs.iter().rev() {
+    let playhead = app.runs.playhead;
+    for (c, rec) in app.runs.runs.iter().rev() {
         for win in rec.trace.windows(2) {
             let (a, b) = (&win[0], &win[1]);
-            if b.t > app.playhead + 1e-9 {
+            if b.t > playhead + 1e-9 {
                 break;
             }
-            let width = if *c == Ctrl::Hjr { 3.0 } else { 2.0 };
+            let width = if *c == ControllerKind::Hjr { 3.0 } else { 2.0 };
             painter.line_segment(
                 [xf.to_screen(a.p), xf.to_screen(b.p)],
                 Stroke::new(width, mode_color(b.mode)),
             );
+            // A switch between the straight line and the network: a ringed dot.
+            if *c == ControllerKind::NeuroHjr && switched(a.mode, b.mode) {
+                painter.circle(
+                    xf.to_screen(a.p),
+                    4.0,
+                    Color32::WHITE,
+                    Stroke::new(2.0, mode_color(b.mode)),
+                );
+            }
+        }
+        // The grid HJR's replans: small squares where the plan was recomputed.
+        for e in &rec.events {
+            if let RunEvent::Replan { t, p } = e
+                && *t <= playhead + 1e-9
+            {
+                let q = xf.to_screen(*p);
+                painter.rect_stroke(
+                    Rect::from_center_size(q, Vec2::splat(7.0)),
+                    0.0,
+                    Stroke::new(1.5, kind_color(*c)),
+                    egui::StrokeKind::Middle,
+                );
+            }
         }
         let at = rec
             .trace
             .iter()
-            .take_while(|t| t.t <= app.playhead + 1e-9)
+            .take_while(|t| t.t <= playhead + 1e-9)
             .last()
             .or(rec.trace.first());
         if let Some(st) = at {
@@ -242,9 +286,9 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
             painter.circle_stroke(
                 p,
                 xf.len(app.state.sensor_range),
-                Stroke::new(1.0, c.color().gamma_multiply(0.7)),
+                Stroke::new(1.0, kind_color(*c).gamma_multiply(0.7)),
             );
-            painter.circle(p, 5.0, c.color(), Stroke::new(1.0, Color32::BLACK));
+            painter.circle(p, 5.0, kind_color(*c), Stroke::new(1.0, Color32::BLACK));
         }
     }
 
@@ -255,6 +299,27 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
     );
     legend(ui, area);
     hover(app, ui, &resp, xf);
+}
+
+/// Which obstacles the run's sensor had revealed by time `t`.
+fn sensed_by(rec: &RunRecord, t: f64, n: usize) -> Vec<bool> {
+    let mut seen = vec![false; n];
+    for e in &rec.events {
+        if let RunEvent::Sensed { t: at, obstacle } = e
+            && *at <= t + 1e-9
+            && let Some(s) = seen.get_mut(*obstacle)
+        {
+            *s = true;
+        }
+    }
+    seen
+}
+
+/// Whether the step from mode `a` to mode `b` hands over between the straight line and the
+/// network (either way).
+fn switched(a: Mode, b: Mode) -> bool {
+    let net = |m: Mode| matches!(m, Mode::Neural | Mode::Shield);
+    (a == Mode::Straight && net(b)) || (net(a) && b == Mode::Straight)
 }
 
 /// A labelled disc (start, goal): `colors` are the fill and the outline/label colour.
@@ -403,7 +468,7 @@ fn delete_at(app: &mut NeuroHjrApp, wp: Point, pick: f64) {
 
 fn colour_bar(app: &NeuroHjrApp, ui: &Ui, rect: Rect) {
     let painter = ui.painter_at(rect);
-    if app.layer == Layer::None || app.fields.texture_key.map(|k| k.0) != Some(app.layer) {
+    if app.layer == Layer::None || app.texture_layer() != Some(app.layer) {
         return;
     }
     let bar = Rect::from_min_max(
@@ -470,6 +535,47 @@ fn legend(ui: &Ui, area: Rect) {
         );
         y += 14.0;
     }
+    for (k, name) in [
+        (0, "○ NeuroHJR switches to / from the network"),
+        (1, "□ grid HJR replans"),
+        (2, "faded: obstacle not sensed yet"),
+    ] {
+        let p = pos2(area.left() + 8.0, y + 5.0);
+        match k {
+            0 => {
+                painter.circle(
+                    p + Vec2::new(8.0, 0.0),
+                    4.0,
+                    Color32::WHITE,
+                    Stroke::new(2.0, mode_color(Mode::Neural)),
+                );
+            }
+            1 => {
+                painter.rect_stroke(
+                    Rect::from_center_size(p + Vec2::new(8.0, 0.0), Vec2::splat(7.0)),
+                    0.0,
+                    Stroke::new(1.5, kind_color(ControllerKind::Hjr)),
+                    egui::StrokeKind::Middle,
+                );
+            }
+            _ => {
+                painter.circle_filled(
+                    p + Vec2::new(8.0, 0.0),
+                    5.0,
+                    Color32::from_rgba_unmultiplied(70, 70, 70, 70),
+                );
+            }
+        }
+        let text = name.trim_start_matches(['○', '□', ' ']);
+        painter.text(
+            p + Vec2::new(20.0, 0.0),
+            Align2::LEFT_CENTER,
+            text,
+            font.clone(),
+            Color32::from_gray(230),
+        );
+        y += 14.0;
+    }
 }
 
 fn hover(app: &NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
@@ -488,7 +594,7 @@ fn hover(app: &NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
     let vt = v_true(wp, s, clip);
     let mut tip = format!("x {:.2} m, y {:.2} m", wp[0], wp[1]);
     tip.push_str(&format!("\nV_true {vt:.3}"));
-    if let Some(w) = &app.weights {
+    if let Some(w) = &app.train.weights {
         let (u, v) = w.eval(wp);
         tip.push_str(&format!(
             "\nV_nn {v:.3}   |ΔV| {:.3}\nu_nn ({:.2}, {:.2})",

@@ -5,6 +5,7 @@ use crate::dynamics::{BoxDynamics, segment_unsafe_distance, unsafe_distance};
 use crate::scenario::{Point, Scenario};
 use crate::sim::controllers::straight_control;
 use crate::sim::{ControlOutput, Controller, Mode, Observation};
+use serde::{Deserialize, Serialize};
 
 /// Where the avoidance command comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -16,11 +17,53 @@ pub enum ControlSource {
     Value,
 }
 
+/// When NeuroHJR hands the straight line over to the network. The paper says both: "upon
+/// sensing an obstacle, it switches to NeuroHJR-generated control" (its method) and "triggers …
+/// when it is on the verge of entering any unsafe region" (its simulations).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SwitchRule {
+    /// On the verge: when the next straight step would come within `switch_margin` of a sensed
+    /// unsafe disc.
+    #[default]
+    Verge,
+    /// Upon sensing: as soon as a sensed unsafe disc comes within `switch_margin` of the straight
+    /// segment to the goal, so the sensor range decides when the avoidance starts.
+    Sense,
+}
+
+impl SwitchRule {
+    /// Both rules, `verge` first.
+    pub const ALL: [SwitchRule; 2] = [SwitchRule::Verge, SwitchRule::Sense];
+
+    /// The name in the CLI, the tables and the app.
+    pub fn name(self) -> &'static str {
+        match self {
+            SwitchRule::Verge => "verge",
+            SwitchRule::Sense => "sense",
+        }
+    }
+}
+
+impl std::str::FromStr for SwitchRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "verge" => Ok(SwitchRule::Verge),
+            "sense" => Ok(SwitchRule::Sense),
+            o => Err(format!("unknown switch rule `{o}` (verge|sense)")),
+        }
+    }
+}
+
 /// When to switch. Defaults: switch when the next straight step would come within 0.3 m of a
 /// sensed unsafe disc; resume when the whole segment to the goal clears them by 0.3 m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeuroHjrSettings {
-    /// Switch to the network when the next straight step's clearance drops below this, m.
+    /// When to switch to the network. Default [`SwitchRule::Verge`].
+    pub switch: SwitchRule,
+    /// Switch to the network when the clearance the rule watches (the next straight step's, or
+    /// the whole segment to the goal's) drops below this, m.
     pub switch_margin: f64,
     /// Resume the straight line when the segment to the goal clears every sensed unsafe disc
     /// by this much, m (≥ `switch_margin`, so the modes do not chatter).
@@ -45,6 +88,7 @@ pub const SHIELD_DIRECTIONS: usize = 32;
 impl Default for NeuroHjrSettings {
     fn default() -> Self {
         Self {
+            switch: SwitchRule::Verge,
             switch_margin: 0.3,
             resume_margin: 0.3,
             full_speed: true,
@@ -202,8 +246,11 @@ impl Controller for NeuroHjrController {
                 self.side = None;
             }
         } else {
-            let next = self.dynamics.step(p, straight);
-            if segment_unsafe_distance(p, next, known, rd) < self.settings.switch_margin {
+            let watched = match self.settings.switch {
+                SwitchRule::Verge => self.dynamics.step(p, straight),
+                SwitchRule::Sense => obs.map.goal,
+            };
+            if segment_unsafe_distance(p, watched, known, rd) < self.settings.switch_margin {
                 self.neural = true;
             }
         }

@@ -8,7 +8,7 @@ mod sampling;
 mod train;
 mod weights;
 
-pub use controller::{ControlSource, NeuroHjrController, NeuroHjrSettings};
+pub use controller::{ControlSource, NeuroHjrController, NeuroHjrSettings, SwitchRule};
 pub use loss::{LossComponents, LossWeights, losses, v_true};
 pub use model::{Forward, PinnModel};
 pub use sampling::{Samples, SamplingConfig, normal, sample};

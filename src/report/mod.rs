@@ -11,7 +11,9 @@ pub use tables::{Tables, tables};
 
 use crate::dynamics::unsafe_distance;
 use crate::hjr::{self, HjrPolicy, Method, PolicySettings, SolveSettings};
-use crate::pinn::{NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, TrainConfig};
+use crate::pinn::{
+    NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, SwitchRule, TrainConfig,
+};
 use crate::scenario::{Point, Scenario};
 use crate::sim::{
     Controller, HjrController, HjrControllerSettings, Latency, Metrics, RolloutConfig, rollout,
@@ -168,6 +170,10 @@ pub struct ReproduceConfig {
     /// Constants of the modelled latency. Default [`LatencyCalibration::default`].
     #[serde(default)]
     pub calibration: LatencyCalibration,
+    /// NeuroHJR's switching rule in Tables I and II, the safety table and the verification.
+    /// Default [`SwitchRule::default`]. Table III shows both rules.
+    #[serde(default)]
+    pub switch: SwitchRule,
 }
 
 impl Default for ReproduceConfig {
@@ -187,6 +193,7 @@ impl Default for ReproduceConfig {
             hjr_method: Method::Levelset,
             seed: 2024,
             calibration: LatencyCalibration::default(),
+            switch: SwitchRule::default(),
         }
     }
 }
@@ -214,6 +221,9 @@ pub struct RunRow {
     pub run: usize,
     /// Sensor radius, m.
     pub sensor_radius: f64,
+    /// NeuroHJR's switching rule (the configured one on the grid HJR's rows).
+    #[serde(default)]
+    pub switch: SwitchRule,
     /// The perturbed start.
     pub start: Point,
     /// Metrics.
@@ -370,25 +380,29 @@ fn salt(name: &str) -> u64 {
 /// network without the check, and conventional HJR.
 pub const METHODS: [&str; 3] = ["neurohjr", "neurohjr-alone", "hjr"];
 
-/// Runs `runs` perturbed triples (the [`METHODS`]) on `s` with sensor radius `rho`.
+/// Runs `runs` perturbed runs of each of `methods` (of the [`METHODS`]) on `s` with sensor
+/// radius `rho`, NeuroHJR switching by `switch`.
 fn monte_carlo(
     name: &str,
     s: &Scenario,
     w: &PinnWeights,
     cfg: &ReproduceConfig,
     rho: f64,
+    switch: SwitchRule,
+    methods: &[&str],
 ) -> Vec<RunRow> {
     let idx: Vec<usize> = (0..cfg.runs).collect();
     let rows = par_map(&idx, |&k| {
         let (start, sensed) = perturbation(s, cfg, salt(name), k);
-        let mut out = Vec::with_capacity(METHODS.len());
-        for method in METHODS {
+        let mut out = Vec::with_capacity(methods.len());
+        for &method in methods {
             let (mut ctrl, per_unit): (Box<dyn Controller>, f64) = match method {
                 "neurohjr" | "neurohjr-alone" => (
                     Box::new(NeuroHjrController::new(
                         w.clone(),
                         NeuroHjrSettings {
                             shield: method == "neurohjr",
+                            switch,
                             ..NeuroHjrSettings::default()
                         },
                         Default::default(),
@@ -417,6 +431,7 @@ fn monte_carlo(
                 method: method.to_string(),
                 run: k,
                 sensor_radius: rho,
+                switch,
                 start,
                 metrics: rec.metrics,
             });
@@ -505,6 +520,7 @@ pub fn verify(
     let results = par_map(&starts, |p| {
         let settings = NeuroHjrSettings {
             shield,
+            switch: cfg.switch,
             ..Default::default()
         };
         let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
@@ -563,15 +579,35 @@ pub fn reproduce(
     let mut runs = Vec::new();
     for (i, (name, s, w)) in weights.iter().enumerate() {
         progress(&format!("Monte Carlo {name}"), 0.3 + 0.1 * i as f64);
-        runs.extend(monte_carlo(name, s, w, cfg, cfg.sensor_radius));
+        runs.extend(monte_carlo(
+            name,
+            s,
+            w,
+            cfg,
+            cfg.sensor_radius,
+            cfg.switch,
+            &METHODS,
+        ));
     }
-    if let Some((name, s, w)) = weights.iter().find(|(n, _, _)| *n == cfg.ablation_scenario) {
-        for (i, rho) in cfg.ablation_radii.iter().enumerate() {
-            if (*rho - cfg.sensor_radius).abs() < 1e-12 {
-                continue;
+    // Table III on every built-in: both methods at the other radii with the configured rule,
+    // and NeuroHJR with the other rule at every radius (the grid HJR has no switching rule).
+    for (i, (name, s, w)) in weights.iter().enumerate() {
+        progress(&format!("sensor radius {name}"), 0.6 + 0.05 * i as f64);
+        for rho in &cfg.ablation_radii {
+            if (*rho - cfg.sensor_radius).abs() > 1e-12 {
+                runs.extend(monte_carlo(
+                    name,
+                    s,
+                    w,
+                    cfg,
+                    *rho,
+                    cfg.switch,
+                    &["neurohjr", "hjr"],
+                ));
             }
-            progress(&format!("sensor radius {rho} m"), 0.6 + 0.05 * i as f64);
-            runs.extend(monte_carlo(name, s, w, cfg, *rho));
+            for rule in SwitchRule::ALL.into_iter().filter(|r| *r != cfg.switch) {
+                runs.extend(monte_carlo(name, s, w, cfg, *rho, rule, &["neurohjr"]));
+            }
         }
     }
     let mut accuracy_rows = Vec::new();

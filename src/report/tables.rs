@@ -1,6 +1,7 @@
 //! The report's tables as Markdown and CSV, with the paper's figures beside ours.
 
 use super::{Report, RunRow, mean_std};
+use crate::pinn::SwitchRule;
 
 /// The paper's Table I (travel time, s): (NeuroHJR, conventional HJR) per scenario.
 pub const PAPER_TIME: [(f64, f64); 3] = [(44.9, 59.3), (77.3, 105.4), (54.7, 70.8)];
@@ -59,11 +60,27 @@ impl Table {
 /// All tables of a report.
 pub type Tables = Vec<Table>;
 
+/// The runs of one scenario, method and sensor radius, NeuroHJR's with the configured
+/// switching rule.
 fn select<'a>(r: &'a Report, scen: &str, method: &str, rho: f64) -> Vec<&'a RunRow> {
+    select_rule(r, scen, method, rho, r.config.switch)
+}
+
+/// [`select`] with NeuroHJR's switching rule `rule` (the grid HJR's rows have none).
+fn select_rule<'a>(
+    r: &'a Report,
+    scen: &str,
+    method: &str,
+    rho: f64,
+    rule: SwitchRule,
+) -> Vec<&'a RunRow> {
     r.runs
         .iter()
         .filter(|x| {
-            x.scenario == scen && x.method == method && (x.sensor_radius - rho).abs() < 1e-9
+            x.scenario == scen
+                && x.method == method
+                && (x.sensor_radius - rho).abs() < 1e-9
+                && (method == "hjr" || x.switch == rule)
         })
         .collect()
 }
@@ -180,25 +197,48 @@ pub fn tables(r: &Report) -> Tables {
     }
     let abl = &r.config.ablation_scenario;
     let mut rows = Vec::new();
-    for (rho_a, pt, pl) in PAPER_SENSOR {
-        let nn = select(r, abl, "neurohjr", rho_a);
-        let hj = select(r, abl, "hjr", rho_a);
-        rows.push(vec![
-            format!("{rho_a:.0}"),
-            pm(stat(&nn, |m| m.metrics.time_s), 1),
-            pm(stat(&nn, |m| m.metrics.path_length_m), 2),
-            reached(&nn),
-            pm(stat(&hj, |m| m.metrics.time_s), 1),
-            pm(stat(&hj, |m| m.metrics.path_length_m), 2),
-            reached(&hj),
-            format!("{pt:.1}"),
-            format!("{pl:.2}"),
-        ]);
+    let mut names: Vec<&str> = Vec::new();
+    for x in &r.runs {
+        if !names.contains(&x.scenario.as_str()) {
+            names.push(&x.scenario);
+        }
+    }
+    for &scen in &names {
+        for rule in SwitchRule::ALL {
+            for rho in &r.config.ablation_radii {
+                let nn = select_rule(r, scen, "neurohjr", *rho, rule);
+                let hj = select(r, scen, "hjr", *rho);
+                if nn.is_empty() && hj.is_empty() {
+                    continue;
+                }
+                let paper = PAPER_SENSOR
+                    .iter()
+                    .find(|p| (p.0 - rho).abs() < 1e-9 && scen == abl.as_str());
+                rows.push(vec![
+                    scen.to_string(),
+                    rule.name().to_string(),
+                    format!("{rho:.0}"),
+                    pm(stat(&nn, |m| m.metrics.time_s), 1),
+                    pm(stat(&nn, |m| m.metrics.path_length_m), 2),
+                    reached(&nn),
+                    pm(stat(&hj, |m| m.metrics.time_s), 1),
+                    pm(stat(&hj, |m| m.metrics.path_length_m), 2),
+                    reached(&hj),
+                    paper.map_or("–".into(), |p| format!("{:.1}", p.1)),
+                    paper.map_or("–".into(), |p| format!("{:.2}", p.2)),
+                ]);
+            }
+        }
     }
     out.push(Table {
         name: "table3".into(),
-        title: format!("Table III: sensor radius on {abl}"),
+        title: format!(
+            "Table III: sensor radius, NeuroHJR switching on the verge of an unsafe disc or upon \
+             sensing one (the paper's figures are for {abl})"
+        ),
         header: [
+            "scenario",
+            "switch",
             "sensor radius (m)",
             "NeuroHJR time s (ours)",
             "NeuroHJR length m (ours)",

@@ -6,7 +6,9 @@ mod rollout;
 mod sensor;
 
 pub use controllers::{HjrController, HjrControllerSettings, StraightController};
-pub use rollout::{Latency, Metrics, Reason, RolloutConfig, RunRecord, TraceStep, rollout};
+pub use rollout::{
+    Latency, Metrics, Reason, Rollout, RolloutConfig, RunEvent, RunRecord, TraceStep, rollout,
+};
 pub use sensor::Sensor;
 
 use crate::scenario::{Point, Scenario};
@@ -27,6 +29,36 @@ pub enum Mode {
     Hjr,
     /// Holding still while a plan is computed (latency model).
     Hold,
+}
+
+/// The controllers the app, the CLI and the tables name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    /// The learned NeuroHJR switching controller.
+    NeuroHjr,
+    /// Conventional grid HJR, replanning on sensing.
+    Hjr,
+    /// The straight line to the goal (no avoidance).
+    Straight,
+}
+
+impl ControllerKind {
+    /// All of them, in table order.
+    pub const ALL: [ControllerKind; 3] = [
+        ControllerKind::NeuroHjr,
+        ControllerKind::Hjr,
+        ControllerKind::Straight,
+    ];
+
+    /// The name in logs, tables and the CLI.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::NeuroHjr => "neurohjr",
+            ControllerKind::Hjr => "hjr",
+            ControllerKind::Straight => "straight",
+        }
+    }
 }
 
 /// What a controller sees at one step.

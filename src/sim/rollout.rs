@@ -69,7 +69,9 @@ pub struct Metrics {
     pub time_s: f64,
     /// Path length, m.
     pub path_length_m: f64,
-    /// Smallest distance to any unsafe-disc edge along the path, m (negative: violation).
+    /// Smallest distance to any unsafe-disc edge along the path, m (negative: violation); +∞
+    /// without obstacles, written as JSON `null`.
+    #[serde(with = "infinite_as_null")]
     pub min_clearance_m: f64,
     /// Control steps taken.
     pub steps: usize,
@@ -122,6 +124,26 @@ pub struct TraceStep {
     pub mode: Mode,
 }
 
+/// Something the vehicle learned or did during a run, for the app's playback and the tables.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", tag = "kind")]
+pub enum RunEvent {
+    /// The sensor revealed obstacle `obstacle` (an index into the world's obstacles) at time `t`.
+    Sensed {
+        /// Time, s.
+        t: f64,
+        /// Index of the obstacle.
+        obstacle: usize,
+    },
+    /// The controller computed a new plan at time `t` (the grid HJR's replans).
+    Replan {
+        /// Time, s.
+        t: f64,
+        /// Where the vehicle was.
+        p: Point,
+    },
+}
+
 /// A run's metrics and trace.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
@@ -129,6 +151,9 @@ pub struct RunRecord {
     pub metrics: Metrics,
     /// Positions from the start on.
     pub trace: Vec<TraceStep>,
+    /// Sensing and replanning events, in time order.
+    #[serde(default)]
+    pub events: Vec<RunEvent>,
 }
 
 /// Runs `controller` in `world` (the truth) from `start`. The sensor reports the obstacles at
@@ -140,56 +165,130 @@ pub fn rollout(
     controller: &mut dyn Controller,
     cfg: &RolloutConfig,
 ) -> RunRecord {
-    controller.reset();
-    let sensed: Vec<Point> = sensed
-        .filter(|s| s.len() == world.obstacles.len())
-        .map_or_else(|| world.obstacles.clone(), <[Point]>::to_vec);
-    let r = world.obstacle_radius;
-    let rd = world.unsafe_radius();
-    let mut sensor = Sensor::new(cfg.sensor_range, sensed.len());
-    let mut map = Scenario {
-        obstacles: Vec::new(),
-        start,
-        ..world.clone()
-    };
-    let mut version = 0u64;
-    let mut p = start;
-    let mut t = 0.0;
-    let mut m = Metrics {
-        reached: false,
-        collided: false,
-        violated: false,
-        time_s: 0.0,
-        path_length_m: 0.0,
-        min_clearance_m: clearance(p, p, &world.obstacles, rd),
-        steps: 0,
-        compute_s: 0.0,
-        hold_s: 0.0,
-        replans: 0,
-        shielded_steps: 0,
-        left_world: !world.contains(p),
-        reason: None,
-    };
-    let mut trace = vec![TraceStep {
-        t: 0.0,
-        p,
-        mode: Mode::Straight,
-    }];
-    m.reached = goal_distance(p, world) <= 0.0;
-    while !m.reached {
-        if t >= cfg.max_time {
-            m.reason = Some(Reason::Timeout);
-            break;
+    let mut run = Rollout::new(world, start, sensed, controller, cfg);
+    while !run.advance(controller, usize::MAX) {}
+    run.finish()
+}
+
+/// A rollout that advances a bounded number of steps at a time, so that a caller with other
+/// work (the app's compute worker) can interleave it, or drop it when the world changes.
+/// [`rollout`] is this run to the end.
+#[derive(Debug, Clone)]
+pub struct Rollout {
+    world: Scenario,
+    cfg: RolloutConfig,
+    sensed: Vec<Point>,
+    sensor: Sensor,
+    map: Scenario,
+    version: u64,
+    p: Point,
+    t: f64,
+    m: Metrics,
+    trace: Vec<TraceStep>,
+    events: Vec<RunEvent>,
+    done: bool,
+}
+
+impl Rollout {
+    /// A run at its start; resets `controller`.
+    pub fn new(
+        world: &Scenario,
+        start: Point,
+        sensed: Option<&[Point]>,
+        controller: &mut dyn Controller,
+        cfg: &RolloutConfig,
+    ) -> Self {
+        controller.reset();
+        let sensed: Vec<Point> = sensed
+            .filter(|s| s.len() == world.obstacles.len())
+            .map_or_else(|| world.obstacles.clone(), <[Point]>::to_vec);
+        let rd = world.unsafe_radius();
+        let p = start;
+        let m = Metrics {
+            reached: goal_distance(p, world) <= 0.0,
+            collided: false,
+            violated: false,
+            time_s: 0.0,
+            path_length_m: 0.0,
+            min_clearance_m: clearance(p, p, &world.obstacles, rd),
+            steps: 0,
+            compute_s: 0.0,
+            hold_s: 0.0,
+            replans: 0,
+            shielded_steps: 0,
+            left_world: !world.contains(p),
+            reason: None,
+        };
+        Self {
+            sensor: Sensor::new(cfg.sensor_range, sensed.len()),
+            map: Scenario {
+                obstacles: Vec::new(),
+                start,
+                ..world.clone()
+            },
+            world: world.clone(),
+            cfg: *cfg,
+            sensed,
+            version: 0,
+            p,
+            t: 0.0,
+            done: m.reached,
+            m,
+            trace: vec![TraceStep {
+                t: 0.0,
+                p,
+                mode: Mode::Straight,
+            }],
+            events: Vec::new(),
         }
-        if sensor.sense(p, &sensed, rd) {
-            map.obstacles = sensor.seen().map(|i| sensed[i]).collect();
-            version += 1;
+    }
+
+    /// Whether the run has ended (goal, collision, time limit, or an unreachable goal).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// Control steps taken so far.
+    pub fn steps(&self) -> usize {
+        self.m.steps
+    }
+
+    /// Takes up to `max_steps` control steps with `controller` (the one given to [`Rollout::new`]);
+    /// returns whether the run has ended.
+    pub fn advance(&mut self, controller: &mut dyn Controller, max_steps: usize) -> bool {
+        let mut taken = 0;
+        while !self.done && taken < max_steps {
+            self.step(controller);
+            taken += 1;
+        }
+        self.done
+    }
+
+    fn step(&mut self, controller: &mut dyn Controller) {
+        let (world, cfg, m) = (&self.world, &self.cfg, &mut self.m);
+        let r = world.obstacle_radius;
+        let rd = world.unsafe_radius();
+        if self.t >= cfg.max_time {
+            m.reason = Some(Reason::Timeout);
+            self.done = true;
+            return;
+        }
+        let (t, events) = (self.t, &mut self.events);
+        let mut new = false;
+        self.sensor
+            .sense_each(self.p, &self.sensed, rd, |obstacle| {
+                new = true;
+                events.push(RunEvent::Sensed { t, obstacle });
+            });
+        if new {
+            self.map.obstacles = self.sensor.seen().map(|i| self.sensed[i]).collect();
+            self.version += 1;
         }
         let obs = Observation {
-            t,
-            position: p,
-            map: &map,
-            map_version: version,
+            t: self.t,
+            position: self.p,
+            map: &self.map,
+            map_version: self.version,
         };
         let clock = Instant::now();
         let out = controller.control(&obs);
@@ -197,10 +296,15 @@ pub fn rollout(
         m.compute_s += spent;
         if out.unreachable {
             m.reason = Some(Reason::Unreachable);
-            break;
+            self.done = true;
+            return;
         }
         if out.replanned {
             m.replans += 1;
+            self.events.push(RunEvent::Replan {
+                t: self.t,
+                p: self.p,
+            });
         }
         if out.mode == Mode::Shield {
             m.shielded_steps += 1;
@@ -213,41 +317,69 @@ pub fn rollout(
                 Latency::Modeled(c) => c * out.work as f64,
             };
             if hold > 0.0 {
-                t += hold;
+                self.t += hold;
                 m.hold_s += hold;
-                trace.push(TraceStep {
-                    t,
-                    p,
+                self.trace.push(TraceStep {
+                    t: self.t,
+                    p: self.p,
                     mode: Mode::Hold,
                 });
             }
         }
-        let q = cfg.dynamics.step(p, out.u);
-        m.path_length_m += crate::scenario::dist(p, q);
-        let c = clearance(p, q, &world.obstacles, rd);
+        let q = cfg.dynamics.step(self.p, out.u);
+        m.path_length_m += crate::scenario::dist(self.p, q);
+        let c = clearance(self.p, q, &world.obstacles, rd);
         m.min_clearance_m = m.min_clearance_m.min(c);
         if c < 0.0 {
             m.violated = true;
         }
         m.left_world |= !world.contains(q);
-        p = q;
+        self.p = q;
         m.steps += 1;
         // Counted, not summed, so that 436 steps are 43.6 s exactly.
-        t = m.steps as f64 * cfg.dynamics.dt + m.hold_s;
-        trace.push(TraceStep {
-            t,
-            p,
+        self.t = m.steps as f64 * cfg.dynamics.dt + m.hold_s;
+        self.trace.push(TraceStep {
+            t: self.t,
+            p: self.p,
             mode: out.mode,
         });
         if c + rd - r < 0.0 {
             m.collided = true;
             m.reason = Some(Reason::Collided);
-            break;
+            self.done = true;
+            return;
         }
-        m.reached = goal_distance(p, world) <= 0.0;
+        m.reached = goal_distance(self.p, world) <= 0.0;
+        self.done = m.reached;
     }
-    m.time_s = t;
-    RunRecord { metrics: m, trace }
+
+    /// The record so far (the whole run once [`Rollout::is_done`]).
+    pub fn finish(mut self) -> RunRecord {
+        self.m.time_s = self.t;
+        RunRecord {
+            metrics: self.m,
+            trace: self.trace,
+            events: self.events,
+        }
+    }
+}
+
+/// Serde for an f64 that may be +∞: JSON has no infinity, so it is written as `null` (what
+/// serde_json writes for it anyway) and `null` reads back as +∞.
+mod infinite_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
 }
 
 /// Smallest signed distance of the segment a→b to the unsafe-disc edges (+∞ without obstacles).

@@ -23,13 +23,25 @@ impl Sensor {
     /// positions the sensor reports.
     pub fn sense(&mut self, position: Point, obstacles: &[Point], unsafe_radius: f64) -> bool {
         let mut new = false;
+        self.sense_each(position, obstacles, unsafe_radius, |_| new = true);
+        new
+    }
+
+    /// Senses from `position` and calls `revealed` with the index of each obstacle seen for the
+    /// first time, in index order.
+    pub fn sense_each(
+        &mut self,
+        position: Point,
+        obstacles: &[Point],
+        unsafe_radius: f64,
+        mut revealed: impl FnMut(usize),
+    ) {
         for (i, o) in obstacles.iter().enumerate() {
             if !self.seen[i] && dist(position, *o) - unsafe_radius <= self.range {
                 self.seen[i] = true;
-                new = true;
+                revealed(i);
             }
         }
-        new
     }
 
     /// Indices of the obstacles seen so far.

@@ -1,7 +1,8 @@
 //! The app's state handling without a window: links, storage and their refusals.
 
-use neurohjr::app::NeuroHjrApp;
+use neurohjr::app::{BackendKind, NeuroHjrApp};
 use neurohjr::share::SharedState;
+use neurohjr::sim::{ControllerKind, RunEvent};
 
 #[test]
 fn a_link_sets_the_world_and_a_bad_link_falls_back_to_the_default() {
@@ -169,30 +170,144 @@ fn clicking_adds_and_right_clicking_deletes_an_obstacle() {
     assert!(!h.app.state().scenario.obstacles.contains(&[20.0, 20.0]));
 }
 
-#[test]
-fn the_training_budget_holds_on_average_and_never_bursts() {
-    use neurohjr::app::TrainBudget;
-    // Steps of 24 ms (a browser step here) under budgets below, near and above one step.
-    for (budget, step) in [(10.0, 24.0), (30.0, 24.0), (100.0, 24.0), (5.0, 15.0)] {
-        let mut b = TrainBudget::default();
-        let frames = 1000;
-        let (mut steps, mut most) = (0usize, 0usize);
-        for _ in 0..frames {
-            b.begin_frame(budget);
-            let mut here = 0;
-            while b.may_step() {
-                b.spent(step);
-                here += 1;
-            }
-            steps += here;
-            most = most.max(here);
+/// A link to a small, fast training setup on the two-obstacle world.
+fn small_training(epochs: usize) -> NeuroHjrApp {
+    let mut shared = SharedState::default();
+    shared.scenario.obstacles = vec![[20.0, 20.0], [30.0, 31.0]];
+    shared.epochs = epochs;
+    shared.n_collocation = 300;
+    shared.n_boundary = 200;
+    let mut app = NeuroHjrApp::with_state(
+        "?autotrain=1".into(),
+        format!("#s={}", shared.encode()),
+        None,
+        None,
+    );
+    app.set_retrain_steps(15);
+    app
+}
+
+/// Runs frames until `done` holds (at most `frames`).
+fn frames_until(h: &mut Harness, frames: usize, done: impl Fn(&NeuroHjrApp) -> bool) -> bool {
+    for _ in 0..frames {
+        if done(&h.app) {
+            return true;
         }
-        let per_frame = steps as f64 * step / frames as f64;
-        assert!(
-            (per_frame - budget).abs() <= step / frames as f64 * 2.0 + 1e-9,
-            "budget {budget}, step {step}: {per_frame} ms a frame"
-        );
-        // Never more than the budget allows plus the one step that may overrun it.
-        assert!(most <= (budget / step).floor() as usize + 1, "{most}");
+        h.frame(vec![]);
     }
+    done(&h.app)
+}
+
+#[test]
+fn an_edit_retrains_from_the_weights_and_the_route_follows() {
+    let mut h = Harness::new(small_training(20));
+    assert!(frames_until(&mut h, 2000, |a| !a.is_training() && a.epoch() == 20));
+    assert!(h.app.weights().is_some());
+    // The live NeuroHJR run on the trained weights.
+    assert!(frames_until(&mut h, 500, |a| a
+        .runs()
+        .iter()
+        .any(|(k, _)| *k == ControllerKind::NeuroHjr)));
+
+    // Drag obstacle 0 by 4 m: training resumes by itself for the retrain budget, and the
+    // routes come back for the edited world.
+    let from = h.screen([20.0, 20.0]);
+    let to = h.screen([24.0, 20.0]);
+    h.frame(vec![egui::Event::PointerMoved(from)]);
+    h.button(from, true, egui::PointerButton::Primary);
+    h.frame(vec![egui::Event::PointerMoved(to)]);
+    h.button(to, false, egui::PointerButton::Primary);
+    h.frame(vec![]);
+    assert!((h.app.state().scenario.obstacles[0][0] - 24.0).abs() < 0.3);
+    assert!(h.app.runs().is_empty(), "the old world's runs are gone");
+    assert!(frames_until(&mut h, 2000, |a| !a.is_training() && a.epoch() == 35));
+    assert!(frames_until(&mut h, 500, |a| {
+        let kinds: Vec<_> = a.runs().iter().map(|(k, _)| *k).collect();
+        kinds.contains(&ControllerKind::NeuroHjr) && kinds.contains(&ControllerKind::Hjr)
+    }));
+
+    // With live retraining off, an edit trains nothing.
+    h.app.set_live_retrain(false);
+    let from = h.screen([30.0, 31.0]);
+    let to = h.screen([30.0, 27.0]);
+    h.frame(vec![egui::Event::PointerMoved(from)]);
+    h.button(from, true, egui::PointerButton::Primary);
+    h.frame(vec![egui::Event::PointerMoved(to)]);
+    h.button(to, false, egui::PointerButton::Primary);
+    for _ in 0..20 {
+        h.frame(vec![]);
+    }
+    assert!(!h.app.is_training());
+    assert_eq!(h.app.epoch(), 35);
+}
+
+#[test]
+fn the_sensor_range_reruns_the_routes() {
+    let mut h = Harness::new(two_obstacles());
+    let first_sensed = |a: &NeuroHjrApp| {
+        a.runs().iter().find_map(|(k, r)| {
+            (*k == ControllerKind::Hjr).then(|| {
+                r.events.iter().find_map(|e| match e {
+                    RunEvent::Sensed { t, .. } => Some(*t),
+                    _ => None,
+                })
+            })
+        })
+    };
+    h.app.set_sensor_range(3.0);
+    assert!(frames_until(&mut h, 500, |a| first_sensed(a)
+        .flatten()
+        .is_some()));
+    let near = first_sensed(&h.app).flatten().unwrap();
+    h.app.set_sensor_range(7.0);
+    assert!(frames_until(&mut h, 500, |a| first_sensed(a)
+        .flatten()
+        .is_some_and(|t| t != near)));
+    let far = first_sensed(&h.app).flatten().unwrap();
+    assert!(far < near, "a longer range senses earlier: {far} vs {near}");
+}
+
+#[test]
+fn a_worker_panic_is_shown_and_a_restart_recovers() {
+    // The real (thread) backend, as the native app runs it.
+    let mut shared = SharedState::default();
+    shared.scenario.obstacles = vec![[20.0, 20.0]];
+    let app = NeuroHjrApp::with_backend(
+        String::new(),
+        format!("#s={}", shared.encode()),
+        None,
+        None,
+        BackendKind::Real,
+        None,
+    );
+    let mut h = Harness::new(app);
+    h.app.send_to_worker(neurohjr::worker::ToWorker::Panic);
+    let t0 = std::time::Instant::now();
+    while h.app.worker_stopped().is_none() && t0.elapsed().as_secs() < 20 {
+        h.frame(vec![]);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let why = h
+        .app
+        .worker_stopped()
+        .expect("the UI knows the worker stopped");
+    assert!(why.contains("deliberate panic"), "{why}");
+    let (text, error) = h.app.message().expect("a message");
+    assert!(error && text.contains("Restart worker"), "{text}");
+    // The UI still works: an edit is taken while the worker is down.
+    let p = h.screen([10.0, 35.0]);
+    h.frame(vec![egui::Event::PointerMoved(p)]);
+    h.button(p, true, egui::PointerButton::Primary);
+    h.button(p, false, egui::PointerButton::Primary);
+    h.frame(vec![]);
+    assert_eq!(h.app.state().scenario.obstacles.len(), 2);
+    // Restart: the new worker gets the current world and answers with its runs.
+    h.app.restart_worker();
+    let t0 = std::time::Instant::now();
+    while h.app.runs().is_empty() && t0.elapsed().as_secs() < 30 {
+        h.frame(vec![]);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(h.app.worker_stopped().is_none());
+    assert!(!h.app.runs().is_empty());
 }

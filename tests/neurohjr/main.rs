@@ -10,6 +10,7 @@ mod report;
 mod scenario;
 mod share;
 mod sim;
+mod worker;
 
 /// Runs the `neurohjr` binary with `args`, asserts that it succeeded (showing its stderr when
 /// not) and returns its standard output.

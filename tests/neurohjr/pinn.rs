@@ -364,3 +364,58 @@ fn batched_field_matches_single_queries() {
         }
     }
 }
+
+#[test]
+fn the_sense_rule_switches_when_the_sensor_sees_and_the_verge_rule_does_not_care() {
+    // One obstacle on the straight line to the goal. Under `sense` the network takes over as
+    // soon as the sensor reveals the obstacle, so ρ = 7 switches earlier than ρ = 3; under
+    // `verge` it takes over 0.3 m before the unsafe disc whatever the range.
+    use neurohjr::sim::{Mode, RolloutConfig, rollout};
+    let s = Scenario {
+        obstacles: vec![[20.0, 20.0]],
+        ..Scenario::default()
+    };
+    let w = Trainer::new(&s, small_cfg(), None)
+        .unwrap()
+        .weights()
+        .unwrap();
+    let first_switch = |switch: SwitchRule, rho: f64| {
+        let settings = NeuroHjrSettings {
+            switch,
+            ..NeuroHjrSettings::default()
+        };
+        let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
+        let cfg = RolloutConfig {
+            sensor_range: rho,
+            max_time: 60.0,
+            ..RolloutConfig::default()
+        };
+        let rec = rollout(&s, s.start, None, &mut c, &cfg);
+        let k = rec
+            .trace
+            .iter()
+            .position(|t| t.mode != Mode::Straight && t.t > 0.0)
+            .expect("the network took over");
+        rec.trace[k - 1].p
+    };
+    let rd = s.unsafe_radius();
+    let gap = |p: [f64; 2]| neurohjr::scenario::dist(p, s.obstacles[0]) - rd;
+    let (v3, v7) = (
+        first_switch(SwitchRule::Verge, 3.0),
+        first_switch(SwitchRule::Verge, 7.0),
+    );
+    assert_eq!(v3, v7, "verge: the range does not matter");
+    assert!(
+        gap(v3) < 0.3 + 1.5,
+        "verge switches near the disc: {}",
+        gap(v3)
+    );
+    let (s3, s7) = (
+        first_switch(SwitchRule::Sense, 3.0),
+        first_switch(SwitchRule::Sense, 7.0),
+    );
+    // The switch comes on the step that senses the disc: within one step (≤ 0.15 m) of the range.
+    assert!((gap(s3) - 3.0).abs() < 0.15, "sense, ρ 3: {}", gap(s3));
+    assert!((gap(s7) - 7.0).abs() < 0.15, "sense, ρ 7: {}", gap(s7));
+    assert_ne!(s3, s7);
+}

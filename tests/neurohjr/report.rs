@@ -71,9 +71,16 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     }
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    // 3 scenarios × 5 runs × 3 methods (NeuroHJR, the network alone, HJR), plus 2 extra sensor
-    // radii × 5 × 3 on scenario-2.
-    assert_eq!(report.runs.len(), 3 * 5 * 3 + 2 * 5 * 3);
+    // 3 scenarios × 5 runs × 3 methods (NeuroHJR, the network alone, HJR), plus, for Table III
+    // on each scenario, 2 extra sensor radii × 5 runs × (NeuroHJR, HJR) and NeuroHJR with the
+    // other switching rule at the 3 radii × 5 runs.
+    assert_eq!(report.runs.len(), 3 * 5 * 3 + 3 * (2 * 5 * 2 + 3 * 5));
+    // Table III: every scenario, both rules, the three radii.
+    let t3 = parse_csv(&std::fs::read_to_string(dir.join("table3.csv")).unwrap());
+    assert_eq!(t3.len(), 1 + 3 * 2 * 3);
+    for rule in ["verge", "sense"] {
+        assert_eq!(t3.iter().filter(|r| r[1] == rule).count(), 9, "{rule}");
+    }
     for r in &report.runs {
         let m = &r.metrics;
         assert!(m.time_s.is_finite() && m.path_length_m.is_finite() && m.compute_s.is_finite());
@@ -272,7 +279,8 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
         runs
     };
     assert_eq!(modelled(&a), modelled(&b));
-    assert_eq!(a.runs.len(), 3 * 2 * 3);
+    // 3 scenarios × 2 runs × 3 methods, and NeuroHJR with the other switching rule.
+    assert_eq!(a.runs.len(), 3 * 2 * 3 + 3 * 2);
     // Twice the constants: the same paths, twice the hold time of every run.
     let mut cfg2 = cfg.clone();
     cfg2.calibration.grid_s_per_unit *= 2.0;

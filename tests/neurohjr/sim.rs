@@ -125,3 +125,61 @@ fn modelled_latency_adds_hold_time() {
     assert!(slow.trace.iter().any(|t| t.mode == Mode::Hold));
     assert!(base.metrics.hold_s == 0.0);
 }
+
+#[test]
+fn a_rollout_in_slices_is_the_rollout_in_one_go() {
+    use neurohjr::sim::{HjrController, HjrControllerSettings, Rollout, RunEvent};
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let cfg = RolloutConfig::default();
+    let settings = HjrControllerSettings {
+        method: neurohjr::hjr::Method::Sweep,
+        ..Default::default()
+    };
+    let mut c = HjrController::new(settings, Default::default());
+    let whole = rollout(&s, s.start, None, &mut c, &cfg);
+    let mut c = HjrController::new(settings, Default::default());
+    let mut r = Rollout::new(&s, s.start, None, &mut c, &cfg);
+    let mut slices = 0;
+    while !r.advance(&mut c, 7) {
+        slices += 1;
+    }
+    assert!(slices > 10);
+    let sliced = r.finish();
+    // Everything but the measured compute time is the same.
+    assert_eq!(sliced.trace, whole.trace);
+    assert_eq!(sliced.events, whole.events);
+    assert_eq!(sliced.metrics.time_s, whole.metrics.time_s);
+    assert_eq!(sliced.metrics.replans, whole.metrics.replans);
+    // Each obstacle is sensed at most once, when its unsafe disc is within range of the vehicle,
+    // and each sensing that revealed something new is followed by a replan at that time.
+    let rd = s.unsafe_radius();
+    let mut seen = vec![false; s.obstacles.len()];
+    for e in &whole.events {
+        if let RunEvent::Sensed { t, obstacle } = e {
+            assert!(!seen[*obstacle]);
+            seen[*obstacle] = true;
+            let at = whole
+                .trace
+                .iter()
+                .find(|st| (st.t - t).abs() < 1e-9)
+                .expect("a trace step at the sensing time");
+            let d = neurohjr::scenario::dist(at.p, s.obstacles[*obstacle]) - rd;
+            assert!(d <= cfg.sensor_range + 1e-9, "sensed at {d} m");
+            assert!(
+                whole
+                    .events
+                    .iter()
+                    .any(|r| matches!(r, RunEvent::Replan { t: tr, .. } if (tr - t).abs() < 1e-9)),
+                "no replan after sensing at {t}"
+            );
+        }
+    }
+    assert_eq!(
+        whole
+            .events
+            .iter()
+            .filter(|e| matches!(e, RunEvent::Replan { .. }))
+            .count(),
+        whole.metrics.replans
+    );
+}

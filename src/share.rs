@@ -187,6 +187,9 @@ pub struct UrlRequest {
     /// `selftest=panic`: panic on the first frame, deliberately, so that a test can see the
     /// error overlay that the panic hook shows (the browser test does).
     pub selftest_panic: bool,
+    /// `stats=1`: repaint continuously and log the frame meter every 5 s even when idle, so
+    /// that a test can compare the idle frame rate with the training one.
+    pub stats: bool,
 }
 
 /// Reads the `s`, `autotrain` and `selftest` parameters from a URL's query (`?a=1&b=2`) and fragment
@@ -202,6 +205,7 @@ pub fn parse_url(query: &str, fragment: &str) -> UrlRequest {
                 "s" => payload = Some(v.to_string()),
                 "autotrain" => req.autotrain = matches!(v, "1" | "true" | "yes" | ""),
                 "selftest" => req.selftest_panic = v == "panic",
+                "stats" => req.stats = matches!(v, "1" | "true" | "yes" | ""),
                 _ => {}
             }
         }

@@ -60,7 +60,7 @@ impl WorkerClient {
         #[cfg(not(target_arch = "wasm32"))]
         {
             if kind == BackendKind::Inline {
-                return Backend::Inline(Box::new(crate::worker::Engine::new()));
+                return Backend::Inline(Box::default());
             }
             let wake = move || {
                 if let Some(c) = &ctx {

@@ -108,6 +108,8 @@ pub struct NeuroHjrApp {
     sent_grid_t: usize,
     /// `?selftest=panic` was in the URL: panic on the first frame.
     selftest_panic: bool,
+    /// `?stats=1`: repaint continuously and log the meters even when idle.
+    stats: bool,
     fields: Fields,
     layer: Layer,
     show_contour: bool,
@@ -279,6 +281,7 @@ impl NeuroHjrApp {
             sent_config: None,
             sent_grid_t: 0,
             selftest_panic: req.selftest_panic,
+            stats: req.stats,
             fields: Fields::default(),
             layer: Layer::VNet,
             show_contour: true,
@@ -564,10 +567,10 @@ impl NeuroHjrApp {
                 kind,
                 live,
                 record,
-                ..
+                weights_epoch,
             } => {
                 if world == self.scenario_version {
-                    self.runs.take_run(kind, *record, live);
+                    self.runs.take_run(kind, *record, live, weights_epoch);
                 }
             }
             FromWorker::GridT { world, n, values } => {
@@ -675,7 +678,7 @@ impl NeuroHjrApp {
     }
 
     fn busy(&self) -> bool {
-        self.train.training || self.runs.playing || self.runs.monte_carlo_running()
+        self.stats || self.train.training || self.runs.playing || self.runs.monte_carlo_running()
     }
 
     fn frame_bookkeeping(&mut self, ctx: &egui::Context) {
@@ -694,10 +697,11 @@ impl NeuroHjrApp {
             let n = self.meters.app_ms.len().max(1) as f64;
             let app_ms = self.meters.app_ms.iter().sum::<f64>() / n;
             log_line(&format!(
-                "stats fps={:.1} epochs_per_s={:.1} step_ms={:.1} app_ms={app_ms:.1}",
+                "stats fps={:.1} epochs_per_s={:.1} step_ms={:.1} app_ms={app_ms:.1} training={}",
                 self.meters.fps(),
                 self.train.epochs_per_s,
                 self.train.step_ms,
+                self.train.training,
             ));
         }
         let dt = ctx.input(|i| f64::from(i.stable_dt)).min(0.1);

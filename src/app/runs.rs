@@ -50,12 +50,21 @@ impl Default for Runs {
 }
 
 impl Runs {
-    /// A run from the worker: replaces that controller's, logs it. An asked-for run plays from
+    /// A run from the worker (`weights_epoch`: of NeuroHJR's network): replaces that
+    /// controller's, logs it. An asked-for run plays from
     /// the start; a live one shows its whole route unless playback is running.
-    pub fn take_run(&mut self, kind: ControllerKind, record: RunRecord, live: bool) {
+    pub fn take_run(
+        &mut self,
+        kind: ControllerKind,
+        record: RunRecord,
+        live: bool,
+        weights_epoch: Option<usize>,
+    ) {
         let m = &record.metrics;
+        // NeuroHJR's line also names the epoch of the weights it drove with.
+        let epoch = weights_epoch.map_or(String::new(), |e| format!(" epoch={e}"));
         log_line(&format!(
-            "run {} reached={} time={:.2} length={:.2}",
+            "run {} reached={} time={:.2} length={:.2}{epoch}",
             kind.name(),
             m.reached,
             m.time_s,

@@ -88,7 +88,94 @@ const baseArgs = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first
 // the screenshots (blank), without it it is no faster (measured 3.2 fps).
 const browser = await chromium.launch({ executablePath: chromePath, args: baseArgs });
 const results = {};
+// Console lines of a page, with waiters on them (fails on a console error).
+function watch(page, tag) {
+  const lines = [], errors = [], waiters = [];
+  page.on('console', (m) => {
+    const t = m.text();
+    if (m.type() === 'error') errors.push(t);
+    if (t.startsWith('neurohjr: ')) { lines.push({ t: Date.now(), text: t }); console.log(`  [${tag}] ${t}`); }
+    for (const w of [...waiters]) w();
+  });
+  page.on('pageerror', (e) => { errors.push(`pageerror: ${e.message}`); for (const w of [...waiters]) w(); });
+  page.on('response', (r) => { if (r.status() >= 400) errors.push(`HTTP ${r.status()} ${r.url()}`); });
+  const waitFor = (pred, what, ms = TIMEOUT, from = 0) => new Promise((resolve, reject) => {
+    const check = () => {
+      const hit = lines.slice(from).find((l) => pred(l.text));
+      const done = (f) => { waiters.splice(waiters.indexOf(check), 1); clearTimeout(timer); f(); };
+      if (hit) done(() => resolve(hit));
+      else if (errors.length) done(() => reject(new Error(`console error while waiting for ${what}: ${errors[0]}`)));
+    };
+    const timer = setTimeout(() => { waiters.splice(waiters.indexOf(check), 1); reject(new Error(`timed out waiting for ${what}`)); }, ms);
+    waiters.push(check);
+    check();
+  });
+  return { lines, errors, waitFor };
+}
+const median = (xs) => { const v = [...xs].sort((a, b) => a - b); return v.length ? v[Math.floor(v.length / 2)] : NaN; };
+const statsRe = /^neurohjr: stats fps=([\d.]+) epochs_per_s=([\d.]+) step_ms=([\d.]+) app_ms=([\d.]+) training=(true|false)$/;
 try {
+  // The live loop, as a new user meets it: the default world with ?autotrain=1 at 1280 x 800,
+  // training in the compute worker to the preset's 1500 epochs; then a drag onto the route and
+  // the retrained network's route coming back by itself.
+  {
+    const ctx = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+    const page = await ctx.newPage();
+    const { lines, errors, waitFor } = watch(page, 'live');
+    const t0 = Date.now();
+    await page.goto(`${base}/index.html?autotrain=1&stats=1`);
+    const ready = await waitFor((t) => t === 'neurohjr: ready', 'ready');
+    results.live_page_load_to_ready_ms = ready.t - t0;
+    await waitFor((t) => t === 'neurohjr: worker ready', 'worker ready', 60000);
+    const trained = await waitFor((t) => t === 'neurohjr: trained epochs=1500', 'trained epochs=1500', TIMEOUT);
+    results.ready_to_trained_1500_s = (trained.t - ready.t) / 1000;
+    const trainingFps = lines.filter((l) => l.t <= trained.t).map((l) => l.text.match(statsRe)).filter((m) => m && m[5] === 'true').map((m) => Number(m[1]));
+    results.fps_training_1280x800 = median(trainingFps);
+    // The idle frame rate at the same size (stats=1 repaints continuously).
+    const at = lines.length;
+    await waitFor((t) => { const m = t.match(statsRe); return m && m[5] === 'false'; }, 'idle stats', 60000, at);
+    const idle2 = await waitFor((t) => { const m = t.match(statsRe); return m && m[5] === 'false'; }, 'second idle stats', 60000, lines.length);
+    const idleFps = lines.slice(at).map((l) => l.text.match(statsRe)).filter((m) => m && m[5] === 'false').map((m) => Number(m[1]));
+    results.fps_idle_1280x800 = median(idleFps);
+    results.fps_training_over_idle = results.fps_training_1280x800 / results.fps_idle_1280x800;
+    void idle2;
+    // Drag obstacle 0 onto the straight line to the goal (its projection on the start-goal line).
+    const hash = await page.evaluate(() => location.hash);
+    const st = JSON.parse(Buffer.from(hash.replace(/^#s=/, ''), 'base64url').toString());
+    const sc = st.scenario;
+    const [sx0, sy0] = sc.start, [gx, gy] = sc.goal, o = sc.obstacles[0];
+    const dx = gx - sx0, dy = gy - sy0, k = ((o[0] - sx0) * dx + (o[1] - sy0) * dy) / (dx * dx + dy * dy);
+    const target = [sx0 + k * dx, sy0 + k * dy];
+    const vl = [...lines].reverse().find((l) => l.text.startsWith('neurohjr: view ')).text.split(' ').slice(2).map(Number);
+    const toScreen = (p) => [vl[0] + (p[0] / vl[5]) * (vl[2] - vl[0]), vl[3] - (p[1] / vl[6]) * (vl[3] - vl[1])];
+    const [ax, ay] = toScreen(o), [bx, by] = toScreen(target);
+    await page.mouse.move(ax, ay);
+    await page.mouse.down();
+    for (let i = 1; i <= 10; i++) { await page.mouse.move(ax + ((bx - ax) * i) / 10, ay + ((by - ay) * i) / 10); await page.waitForTimeout(30); }
+    const editFrom = lines.length;
+    await page.mouse.up();
+    const up = Date.now();
+    const edit = await waitFor((t) => t.startsWith('neurohjr: edit move obstacle 0 to'), 'drag edit', 30000, editFrom);
+    results.live_drag_logged_ms = edit.t - up;
+    const editIdx = lines.indexOf(edit);
+    const epochLine = await waitFor((t) => /^neurohjr: epoch \d+ loss/.test(t), 'retraining after the drag', 30000, editIdx);
+    const e1 = Number(epochLine.text.split(' ')[2]);
+    if (!(e1 > 1500)) fail(`retraining did not continue from epoch 1500: ${epochLine.text}`);
+    results.drag_to_first_retrain_epoch_line_s = (epochLine.t - up) / 1000;
+    const runRe = /^neurohjr: run neurohjr reached=(true|false) time=([\d.]+) length=([\d.]+) epoch=(\d+)$/;
+    const reach = await waitFor((t) => { const m = t.match(runRe); return m && m[1] === 'true' && Number(m[4]) > 1500; }, 'a live run on retrained weights reaching the goal', 120000, editIdx);
+    results.drag_to_retrained_run_reached_s = (reach.t - up) / 1000;
+    results.retrained_run = reach.text;
+    const liveRuns = lines.slice(editIdx).filter((l) => runRe.test(l.text)).length;
+    results.live_runs_after_drag = liveRuns;
+    await waitFor((t) => t === 'neurohjr: trained epochs=1800', 'retrain budget end (trained epochs=1800)', 120000, editIdx);
+    const shot = path.join(outDir, 'live.png');
+    await page.screenshot({ path: shot });
+    results.screenshot_live = checkScreenshot(shot, 'live loop');
+    if (errors.length) fail(`live loop: console errors ${errors.join(' | ')}`);
+    await ctx.close();
+  }
+
   const page = await browser.newPage({ viewport: { width: 1400, height: 860 } });
   const lines = [];
   const errors = [];
@@ -157,7 +244,9 @@ try {
     await page.waitForTimeout(40);
   }
   await page.mouse.up();
+  const upAt = Date.now();
   const edit = await waitFor((t) => t.startsWith('neurohjr: edit move obstacle 0 to'), 'drag edit', 30000);
+  results.drag_while_training_logged_ms = edit.t - upAt;
   const m = edit.text.match(/\(([\d.]+), ([\d.]+)\)/);
   if (!m || Math.abs(Number(m[1]) - 24) > 0.6 || Math.abs(Number(m[2]) - 20) > 0.6) fail(`obstacle landed at ${edit.text}`);
 
@@ -169,12 +258,13 @@ try {
   const editIdx = lines.indexOf(edit);
   const stats = await waitFor((t) => t.startsWith('neurohjr: stats ') && lines.findIndex((l) => l.text === t) > editIdx, 'stats line after the edit');
   const sm = stats.text.match(/fps=([\d.]+) epochs_per_s=([\d.]+)/);
+  if (!statsRe.test(stats.text)) fail(`malformed stats line ${stats.text}`);
   results.fps_training = Number(sm[1]);
   results.epochs_per_s = Number(sm[2]);
 
   // Run the controllers (keyboard shortcut R on the canvas) and wait for both result lines.
   await page.keyboard.press('KeyR');
-  const runRe = /^neurohjr: run (neurohjr|hjr) reached=(true|false) time=([\d.]+) length=([\d.]+)$/;
+  const runRe = /^neurohjr: run (neurohjr|hjr) reached=(true|false) time=([\d.]+) length=([\d.]+)( epoch=\d+)?$/;
   const r1 = await waitFor((t) => t.startsWith('neurohjr: run hjr '), 'hjr run', 60000);
   if (!runRe.test(r1.text)) fail(`malformed run line ${r1.text}`);
   if (!r1.text.includes('reached=true')) fail(`grid HJR did not reach the goal: ${r1.text}`);
@@ -249,11 +339,15 @@ try {
   results.fps_training_800x600 = Number(g[1]);
   results.epochs_per_s_800x600 = Number(g[2]);
 
-  // Sizes of what was served.
-  const wasm = fs.readdirSync(dist).find((f) => f.endsWith('.wasm'));
-  const bytes = fs.readFileSync(path.join(dist, wasm));
-  results.wasm_bytes = bytes.length;
-  results.wasm_gzip_bytes = zlib.gzipSync(bytes, { level: 9 }).length;
+  // Sizes of what was served: the UI module and the worker's.
+  for (const f of fs.readdirSync(dist).filter((f) => f.endsWith('.wasm'))) {
+    const bytes = fs.readFileSync(path.join(dist, f));
+    const key = f.startsWith('neurohjr-worker') ? 'worker' : 'ui';
+    results[`wasm_${key}_file`] = f;
+    results[`wasm_${key}_bytes`] = bytes.length;
+    results[`wasm_${key}_gzip_bytes`] = zlib.gzipSync(bytes, { level: 9 }).length;
+  }
+  if (!results.wasm_worker_bytes) fail('no worker module in dist/');
   fs.writeFileSync(path.join(outDir, 'results.json'), JSON.stringify(results, null, 2));
   console.log(JSON.stringify(results));
   console.log('browser test passed');

@@ -132,6 +132,10 @@ enum Command {
         /// (Table III shows both).
         #[arg(long, default_value = "verge")]
         switch: SwitchRule,
+        /// Seeds of random worlds (10 obstacles, the built-ins' corridor) that Table III also
+        /// covers, each with its own network, e.g. `101,102,103`.
+        #[arg(long, value_delimiter = ',')]
+        ablation_random: Vec<u64>,
     },
     /// Write a built-in or random scenario as JSON.
     Scenario {
@@ -237,6 +241,7 @@ fn reproduce_cmd(
     preset: Option<Preset>,
     calibration: Option<PathBuf>,
     switch: SwitchRule,
+    ablation_random: Vec<u64>,
 ) -> Result<(), String> {
     let mut cfg = if quick {
         ReproduceConfig::quick()
@@ -244,6 +249,7 @@ fn reproduce_cmd(
         ReproduceConfig::default()
     };
     cfg.switch = switch;
+    cfg.ablation_random_seeds = ablation_random;
     cfg.latency = latency;
     if let Some(r) = runs {
         cfg.runs = r;
@@ -516,6 +522,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             preset,
             calibration,
             switch,
+            ablation_random,
         } => reproduce_cmd(
             runs,
             latency,
@@ -525,6 +532,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             preset,
             calibration,
             switch,
+            ablation_random,
         ),
         Command::Scenario {
             builtin,

@@ -174,6 +174,11 @@ pub struct ReproduceConfig {
     /// Default [`SwitchRule::default`]. Table III shows both rules.
     #[serde(default)]
     pub switch: SwitchRule,
+    /// Seeds of random worlds (10 obstacles in the built-ins' 7 m corridor, named
+    /// `random-<seed>`) that Table III covers beside the built-ins, each with its own network.
+    /// Default none.
+    #[serde(default)]
+    pub ablation_random_seeds: Vec<u64>,
 }
 
 impl Default for ReproduceConfig {
@@ -194,6 +199,7 @@ impl Default for ReproduceConfig {
             seed: 2024,
             calibration: LatencyCalibration::default(),
             switch: SwitchRule::default(),
+            ablation_random_seeds: Vec::new(),
         }
     }
 }
@@ -555,12 +561,26 @@ pub fn reproduce(
         return Err(format!("runs must be in 1..=100000, got {}", cfg.runs));
     }
     cfg.calibration.validate().map_err(|e| e.to_string())?;
+    if cfg.ablation_random_seeds.len() > 100 {
+        return Err("at most 100 random worlds in the ablation".into());
+    }
     let train = TrainConfig::preset(cfg.preset);
-    let names = crate::scenario::BUILTIN_NAMES;
-    let scenarios = names
+    let mut names: Vec<String> = crate::scenario::BUILTIN_NAMES
+        .iter()
+        .map(|n| n.to_string())
+        .collect();
+    let mut scenarios = names
         .iter()
         .map(|name| Scenario::builtin(name).map_err(|e| e.to_string()))
         .collect::<Result<Vec<_>, _>>()?;
+    let builtins = names.len();
+    for seed in &cfg.ablation_random_seeds {
+        names.push(format!("random-{seed}"));
+        scenarios.push(
+            Scenario::random(*seed, 10, crate::scenario::Placement::Corridor(7.0))
+                .map_err(|e| format!("random world {seed}: {e}"))?,
+        );
+    }
     progress(&format!("networks for {}", names.join(", ")), 0.0);
     let trained = par_map(&scenarios, |s| models(s, &train));
     let mut weights = Vec::new();
@@ -575,6 +595,8 @@ pub fn reproduce(
         });
         weights.push((name.to_string(), s, w));
     }
+    // The random worlds are in Table III only.
+    let extra = weights.split_off(builtins);
     let measured_here = LatencyCalibration::measure(&weights[0].2);
     let mut runs = Vec::new();
     for (i, (name, s, w)) in weights.iter().enumerate() {
@@ -591,10 +613,11 @@ pub fn reproduce(
     }
     // Table III on every built-in: both methods at the other radii with the configured rule,
     // and NeuroHJR with the other rule at every radius (the grid HJR has no switching rule).
-    for (i, (name, s, w)) in weights.iter().enumerate() {
-        progress(&format!("sensor radius {name}"), 0.6 + 0.05 * i as f64);
+    for (i, (name, s, w)) in weights.iter().chain(&extra).enumerate() {
+        progress(&format!("sensor radius {name}"), 0.6 + 0.02 * i as f64);
+        let builtin = i < weights.len();
         for rho in &cfg.ablation_radii {
-            if (*rho - cfg.sensor_radius).abs() > 1e-12 {
+            if !builtin || (*rho - cfg.sensor_radius).abs() > 1e-12 {
                 runs.extend(monte_carlo(
                     name,
                     s,

@@ -16,7 +16,7 @@ use std::collections::VecDeque;
 use web_time::Instant;
 
 /// Seconds between weight snapshots while training (the UI's heatmap and live runs follow them).
-pub const SNAPSHOT_EVERY_S: f64 = 0.4;
+pub const SNAPSHOT_EVERY_S: f64 = 0.5;
 /// Heatmap nodes per axis in a snapshot while training.
 pub const FIELD_TRAINING: usize = 64;
 /// Heatmap nodes per axis when training stops.
@@ -698,8 +698,9 @@ impl Engine {
     }
 
     /// Works for about `budget_ms` (one slice between messages) and returns what it has to say.
-    /// Queued jobs start first; a run under way, training and a Monte Carlo or sweep then share
-    /// the slice, so that the routes follow training without stopping it.
+    /// Queued jobs start first; then a run under way takes a quarter of the slice and training
+    /// (and a Monte Carlo or sweep) the rest, so that the routes follow training without
+    /// slowing it by more than a quarter.
     pub fn work(&mut self, budget_ms: f64) -> Vec<FromWorker> {
         let clock = Instant::now();
         while elapsed_ms(clock) < budget_ms {
@@ -711,11 +712,11 @@ impl Engine {
             }
             let mut did = false;
             if self.active.is_some() {
-                self.advance_run(budget_ms / 3.0);
+                self.advance_run(budget_ms / 4.0);
                 did = true;
             }
             if self.training {
-                self.train_for(budget_ms / 2.0);
+                self.train_for(budget_ms * 0.75);
                 did = true;
             }
             if self.mc.is_some() {

@@ -300,3 +300,42 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
     bad.calibration.nn_s_per_eval = -1.0;
     assert!(reproduce(&bad, &models, &mut |_, _| {}).is_err());
 }
+
+#[test]
+fn table_three_covers_random_worlds_and_both_switching_rules() {
+    let cfg = ReproduceConfig {
+        runs: 1,
+        preset: neurohjr::pinn::Preset::Interactive,
+        ablation_radii: vec![3.0, 7.0],
+        ablation_random_seeds: vec![5],
+        verify_k: 1,
+        accuracy_nodes: 11,
+        latency: LatencyMode::None,
+        ..ReproduceConfig::default()
+    };
+    let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {
+        Ok((untrained(s, tc), 0.0, false))
+    };
+    let r = reproduce(&cfg, &models, &mut |_, _| {}).unwrap();
+    // The random world is in Table III only: no accuracy or verification rows for it.
+    assert!(
+        r.accuracy
+            .iter()
+            .all(|a| a.scenario.starts_with("scenario-"))
+    );
+    assert_eq!(r.training.len(), 4, "its network's training is reported");
+    let random: Vec<_> = r.runs.iter().filter(|x| x.scenario == "random-5").collect();
+    // 2 radii × (NeuroHJR verge, HJR, NeuroHJR sense), one run each.
+    assert_eq!(random.len(), 2 * 3);
+    let t3 = tables(&r)
+        .into_iter()
+        .find(|t| t.name == "table3")
+        .expect("table 3");
+    let rows: Vec<_> = t3.rows.iter().filter(|row| row[0] == "random-5").collect();
+    assert_eq!(rows.len(), 2 * 2, "both rules at both radii");
+    assert!(rows.iter().any(|row| row[1] == "sense") && rows.iter().any(|row| row[1] == "verge"));
+    // Too many random worlds are refused before any work.
+    let mut many = cfg.clone();
+    many.ablation_random_seeds = (0..101).collect();
+    assert!(reproduce(&many, &models, &mut |_, _| {}).is_err());
+}

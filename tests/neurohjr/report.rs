@@ -94,7 +94,12 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         let runs: Vec<_> = report
             .runs
             .iter()
-            .filter(|r| r.scenario == row[0] && r.method == row[1] && r.sensor_radius == 5.0)
+            .filter(|r| {
+                r.scenario == row[0]
+                    && r.method == row[1]
+                    && r.sensor_radius == 5.0
+                    && (r.method == "hjr" || r.switch == report.config.switch)
+            })
             .collect();
         assert_eq!(row[2], runs.len().to_string());
         assert_eq!(

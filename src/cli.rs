@@ -173,15 +173,18 @@ pub fn run() -> i32 {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: {e}");
-            EXIT_BAD_INPUT
+            if IO_FAILED.load(std::sync::atomic::Ordering::SeqCst) {
+                EXIT_IO
+            } else {
+                EXIT_BAD_INPUT
+            }
         }
     }
 }
 
 /// Reads a model file and warns when it was trained on another scenario.
 fn load_model(path: &PathBuf, s: &Scenario) -> Result<PinnWeights, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read model {}: {e}", path.display()))?;
+    let text = read_text(path, "model")?;
     let w = PinnWeights::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     if w.scenario_hash != s.content_hash() {
         eprintln!(
@@ -212,6 +215,14 @@ fn train_with_progress(s: &Scenario, cfg: TrainConfig) -> Result<PinnWeights, St
         true
     });
     bar.finish();
+    if last.diverged {
+        return Err(format!(
+            "training diverged: {} non-finite losses in a row at epoch {} (try a smaller learning \
+             rate)",
+            neurohjr::pinn::MAX_NAN_STREAK,
+            last.epoch
+        ));
+    }
     if t.nan_events > 0 {
         eprintln!(
             "note: {} non-finite losses; the last good weights were restored each time",
@@ -255,6 +266,9 @@ fn reproduce_cmd(
         cfg.runs = r;
     }
     if let Some(k) = verify {
+        if !(1..=100_000).contains(&k) {
+            return Err(format!("--verify must be in 1..=100000, got {k}"));
+        }
         cfg.verify_k = k;
     }
     if let Some(p) = preset {
@@ -262,8 +276,7 @@ fn reproduce_cmd(
     }
     let calibration_source = match &calibration {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+            let text = read_text(path, "calibration file")?;
             cfg.calibration = neurohjr::report::LatencyCalibration::parse(&text)
                 .map_err(|e| format!("{}: {e}", path.display()))?;
             format!("from {}", path.display())
@@ -374,14 +387,67 @@ fn reproduce_cmd(
         serde_json::to_string(&report).map_err(|e| e.to_string())?,
     )
     .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
-    print!("{md}");
+    emit(md.trim_end())?;
     Ok(())
+}
+
+/// Largest input file read (scenarios, models, calibration lines), bytes.
+const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Set when writing to standard output failed: the process then exits with [`EXIT_IO`].
+static IO_FAILED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Exit status of an I/O failure (standard output closed or full).
+const EXIT_IO: i32 = 1;
+
+/// Reads a text file of at most [`MAX_INPUT_BYTES`] (so that `/dev/zero` or a huge file is
+/// refused instead of exhausting memory); `what` names it in the error.
+fn read_text(path: &PathBuf, what: &str) -> Result<String, String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path)
+        .map_err(|e| format!("cannot read {what} {}: {e}", path.display()))?;
+    let mut bytes = Vec::new();
+    f.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read {what} {}: {e}", path.display()))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(format!(
+            "{what} {} is larger than {} MiB",
+            path.display(),
+            MAX_INPUT_BYTES >> 20
+        ));
+    }
+    String::from_utf8(bytes).map_err(|_| format!("{what} {} is not UTF-8 text", path.display()))
+}
+
+/// Writes one line to standard output; a closed or full output is an error (exit 1), never a
+/// panic.
+fn emit(text: &str) -> Result<(), String> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{text}")
+        .and_then(|()| out.flush())
+        .map_err(|e| {
+            IO_FAILED.store(true, std::sync::atomic::Ordering::SeqCst);
+            format!("cannot write to standard output: {e}")
+        })
+}
+
+/// Checks before a long job that `path` can be written (its folder exists, it is writable),
+/// by creating it; the job then overwrites it.
+fn check_writable(path: &PathBuf) -> Result<(), String> {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map(|_| ())
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Reads and validates a scenario file.
 fn load_scenario(path: &PathBuf) -> Result<Scenario, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read scenario file {}: {e}", path.display()))?;
+    let text = read_text(path, "scenario file")?;
     Scenario::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
@@ -407,7 +473,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                 "seconds": seconds,
                 "value_at_start": if at_start.is_finite() { serde_json::json!(at_start) } else { serde_json::json!("inf") },
             });
-            println!("{summary}");
+            emit(&summary.to_string())?;
             Ok(())
         }
         Command::Simulate {
@@ -467,12 +533,9 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             };
             let rec = rollout(&s, s.start, None, ctrl.as_mut(), &cfg);
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&rec.metrics).map_err(|e| e.to_string())?
-                );
+                emit(&serde_json::to_string(&rec.metrics).map_err(|e| e.to_string())?)?;
             } else {
-                println!("{}: {}", ctrl.name(), rec.metrics);
+                emit(&format!("{}: {}", ctrl.name(), rec.metrics))?;
             }
             Ok(())
         }
@@ -489,6 +552,9 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                 cfg.epochs = e;
             }
             cfg.seed = seed;
+            cfg.validate().map_err(|e| e.to_string())?;
+            // Before an hour of training, not after it.
+            check_writable(&out)?;
             let w = train_with_progress(&s, cfg)?;
             std::fs::write(&out, w.to_json())
                 .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
@@ -496,12 +562,12 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             Ok(())
         }
         Command::Value { model, nodes, out } => {
-            let text = std::fs::read_to_string(&model)
-                .map_err(|e| format!("cannot read model {}: {e}", model.display()))?;
+            let text = read_text(&model, "model")?;
             let w = PinnWeights::from_json(&text).map_err(|e| e.to_string())?;
             if !(2..=4001).contains(&nodes) {
                 return Err(format!("--nodes must be in 2..=4001, got {nodes}"));
             }
+            check_writable(&out)?;
             let grid = hjr::Grid::new(w.config.world, nodes);
             let (values, _) = w.field(&grid);
             let v = hjr::ValueGrid {
@@ -551,13 +617,19 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             match out {
                 Some(p) => std::fs::write(&p, text + "\n")
                     .map_err(|e| format!("cannot write {}: {e}", p.display()))?,
-                None => println!("{text}"),
+                None => emit(&text)?,
             }
             Ok(())
         }
         Command::Bench { only, json: _ } => {
-            neurohjr::bench::run(only.as_deref(), &mut |line| println!("{line}"))
-                .map_err(|e| e.to_string())
+            let mut failed = None;
+            neurohjr::bench::run(only.as_deref(), &mut |line| {
+                if failed.is_none() {
+                    failed = emit(&line).err();
+                }
+            })
+            .map_err(|e| e.to_string())?;
+            failed.map_or(Ok(()), Err)
         }
     }
 }

@@ -9,6 +9,13 @@ pub type Point = [f64; 2];
 
 /// Largest number of obstacles a scenario may hold.
 pub const MAX_OBSTACLES: usize = 500;
+/// Smallest world side, m.
+pub const MIN_WORLD_SIDE: f64 = 1.0;
+/// Largest world side, m (the grids, the sampling and the network's input scaling are sized by
+/// it; the paper's world is 45 m).
+pub const MAX_WORLD_SIDE: f64 = 1000.0;
+/// Largest ratio of the world's long side to its short side.
+pub const MAX_ASPECT: f64 = 20.0;
 
 /// Smallest gap between the unsafe discs of randomly placed obstacles, metres.
 pub const MIN_GAP: f64 = 1.5;
@@ -37,6 +44,18 @@ pub enum ScenarioError {
         field: String,
         /// The value found.
         value: f64,
+    },
+    /// A size, radius or ratio lies outside the range that bounds the work it drives.
+    #[error("field `{field}` = {value} is out of range: it must lie in [{min}, {max}]")]
+    OutOfRange {
+        /// The offending field.
+        field: String,
+        /// The value found.
+        value: f64,
+        /// Smallest allowed.
+        min: f64,
+        /// Largest allowed.
+        max: f64,
     },
     /// A point lies outside the world rectangle `[0, W] × [0, H]`.
     #[error("field `{field}` = ({x}, {y}) lies outside the world [0, {w}] × [0, {h}]")]
@@ -163,6 +182,14 @@ impl Scenario {
 
     /// Parses and validates a scenario from JSON text.
     pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
+        // A UTF-8 byte-order mark is not part of the JSON; a scenario is an object (serde would
+        // read an array positionally as the fields in order).
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if !text.trim_start().starts_with('{') {
+            return Err(ScenarioError::Json(
+                "a scenario is a JSON object `{…}` (see the README's scenario format)".into(),
+            ));
+        }
         let s: Scenario =
             serde_json::from_str(text).map_err(|e| ScenarioError::Json(e.to_string()))?;
         s.validate()?;
@@ -223,6 +250,26 @@ impl Scenario {
                 value: self.safety_margin,
             });
         }
+        let range = |field: &str, value: f64, min: f64, max: f64| {
+            if (min..=max).contains(&value) {
+                Ok(())
+            } else {
+                Err(ScenarioError::OutOfRange {
+                    field: field.to_string(),
+                    value,
+                    min,
+                    max,
+                })
+            }
+        };
+        range("world[0]", self.world[0], MIN_WORLD_SIDE, MAX_WORLD_SIDE)?;
+        range("world[1]", self.world[1], MIN_WORLD_SIDE, MAX_WORLD_SIDE)?;
+        let short = self.world[0].min(self.world[1]);
+        let aspect = self.world[0].max(self.world[1]) / short;
+        range("world (aspect ratio)", aspect, 1.0, MAX_ASPECT)?;
+        range("goal_radius", self.goal_radius, 0.0, short)?;
+        range("obstacle_radius", self.obstacle_radius, 0.0, short / 2.0)?;
+        range("safety_margin", self.safety_margin, 0.0, short / 2.0)?;
         if self.obstacles.len() > MAX_OBSTACLES {
             return Err(ScenarioError::TooManyObstacles {
                 count: self.obstacles.len(),

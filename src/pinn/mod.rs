@@ -12,7 +12,7 @@ pub use controller::{ControlSource, NeuroHjrController, NeuroHjrSettings, Switch
 pub use loss::{LossComponents, LossWeights, losses, v_true};
 pub use model::{Forward, PinnModel};
 pub use sampling::{Samples, SamplingConfig, normal, sample};
-pub use train::{Preset, StepReport, TrainConfig, Trainer};
+pub use train::{MAX_NAN_STREAK, Preset, StepReport, TrainConfig, Trainer};
 pub use weights::{Layer, PinnWeights};
 
 use serde::{Deserialize, Serialize};

@@ -151,7 +151,15 @@ pub struct StepReport {
     pub loss: LossComponents,
     /// A non-finite loss was met: the last good weights were restored and Adam restarted.
     pub nan_restored: bool,
+    /// [`MAX_NAN_STREAK`] non-finite losses in a row: training cannot go on (the trainer takes no
+    /// more steps).
+    #[serde(default)]
+    pub diverged: bool,
 }
+
+/// Non-finite losses in a row after which training gives up (each one restores the last good
+/// weights, so a streak means the restored state itself fails).
+pub const MAX_NAN_STREAK: usize = 20;
 
 /// The training loop over one scenario.
 pub struct Trainer {
@@ -169,6 +177,8 @@ pub struct Trainer {
     pub epoch: usize,
     /// Times a non-finite loss forced a restore.
     pub nan_events: usize,
+    /// Non-finite losses since the last finite one.
+    nan_streak: usize,
     /// Loss after every step.
     pub history: Vec<LossComponents>,
 }
@@ -226,6 +236,7 @@ impl Trainer {
             device,
             epoch: warm.map_or(0, |w| w.epochs),
             nan_events: 0,
+            nan_streak: 0,
             history: Vec::new(),
         })
     }
@@ -263,8 +274,13 @@ impl Trainer {
             epoch: self.epoch,
             loss: self.history.last().copied().unwrap_or_default(),
             nan_restored: false,
+            diverged: self.nan_streak >= MAX_NAN_STREAK,
         };
         for _ in 0..n {
+            if self.nan_streak >= MAX_NAN_STREAK {
+                report.diverged = true;
+                break;
+            }
             let Some(model) = self.model.take() else {
                 break;
             };
@@ -305,9 +321,11 @@ impl Trainer {
                 self.model = Some(self.last_good.clone().unwrap_or(model));
                 self.optim = AdamConfig::new().init();
                 self.nan_events += 1;
+                self.nan_streak += 1;
                 report.nan_restored = true;
                 continue;
             }
+            self.nan_streak = 0;
             self.last_good = Some(model.clone());
             let grads = GradientsParams::from_grads(total.backward(), &model);
             self.model = Some(self.optim.step(self.cfg.lr, model, grads));
@@ -330,7 +348,7 @@ impl Trainer {
         while self.epoch < self.cfg.epochs {
             let n = chunk.max(1).min(self.cfg.epochs - self.epoch);
             last = self.step(n);
-            if !progress(&last) {
+            if last.diverged || !progress(&last) {
                 break;
             }
         }

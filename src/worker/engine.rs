@@ -517,6 +517,19 @@ impl Engine {
             let c = Instant::now();
             let r = t.step(1);
             self.nan_restored |= r.nan_restored;
+            if r.diverged {
+                self.training = false;
+                self.progress_dirty = true;
+                self.out.push(FromWorker::Error {
+                    message: format!(
+                        "training diverged at epoch {}: non-finite losses in a row; try a \
+                         smaller learning rate",
+                        t.epoch
+                    ),
+                    fatal: false,
+                });
+                return;
+            }
             let dt = elapsed_ms(c);
             self.step_ms = if self.step_ms > 0.0 {
                 0.8 * self.step_ms + 0.2 * dt

@@ -206,3 +206,164 @@ fn train_value_and_simulate_with_a_model() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Runs the binary with `args`; asserts exit code `code` and one `error: …` line on stderr that
+/// contains `needle`, with no panic; returns stderr.
+fn refused(args: &[&str], code: i32, needle: &str) -> String {
+    let out = bin().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("error:") && l.contains(needle)),
+        "{args:?}: wanted `{needle}` in {err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+        "{err}"
+    );
+    err
+}
+
+#[test]
+fn degenerate_worlds_and_hostile_files_are_refused_naming_the_field() {
+    let sim = |p: &std::path::Path| {
+        vec![
+            "simulate".to_string(),
+            "--controller".into(),
+            "straight".into(),
+            "--json".into(),
+            "--scenario".into(),
+            p.display().to_string(),
+        ]
+    };
+    let cases = [
+        (
+            "tiny.json",
+            r#"{"world":[1e-50,1e-50],"start":[0,0],"goal":[0,0]}"#,
+            "world[0]",
+        ),
+        ("huge.json", r#"{"world":[1e50,1e50]}"#, "world[0]"),
+        (
+            "thin.json",
+            r#"{"world":[45,1.5],"start":[1,0.5],"goal":[40,0.5]}"#,
+            "aspect ratio",
+        ),
+        (
+            "bigdisc.json",
+            r#"{"obstacle_radius":30}"#,
+            "obstacle_radius",
+        ),
+        ("array.json", r#"[[45,45],[1,1],[40,40]]"#, "JSON object"),
+    ];
+    for (name, text, needle) in cases {
+        let p = tmp(name);
+        std::fs::write(&p, text).unwrap();
+        let args = sim(&p);
+        refused(
+            &args.iter().map(String::as_str).collect::<Vec<_>>(),
+            2,
+            needle,
+        );
+    }
+    // A byte-order mark before a valid scenario is fine.
+    let p = tmp("bom.json");
+    std::fs::write(&p, "\u{feff}{\"obstacles\":[[20,20]]}").unwrap();
+    let args = sim(&p);
+    neurohjr_ok(
+        &args
+            .iter()
+            .map(|a| a as &dyn AsRef<std::ffi::OsStr>)
+            .collect::<Vec<_>>(),
+    );
+    // An endless file is refused after a bounded read, not read until memory runs out.
+    refused(
+        &[
+            "simulate",
+            "--controller",
+            "straight",
+            "--scenario",
+            "/dev/zero",
+        ],
+        2,
+        "larger than",
+    );
+}
+
+#[test]
+fn work_bounds_and_outputs_are_checked_before_long_work() {
+    let s = tmp("ok.json");
+    std::fs::write(&s, r#"{"obstacles":[[20,20]]}"#).unwrap();
+    let s = s.display().to_string();
+    // A missing output folder is found before training (the paper preset would train an hour).
+    let t0 = std::time::Instant::now();
+    refused(
+        &[
+            "train",
+            "--scenario",
+            &s,
+            "--preset",
+            "paper",
+            "--out",
+            "/nonexistent-neurohjr-dir/m.json",
+        ],
+        2,
+        "cannot write",
+    );
+    assert!(t0.elapsed().as_secs() < 30, "refused only after training");
+    refused(
+        &["reproduce", "--verify", "0", "--out", "/tmp"],
+        2,
+        "--verify",
+    );
+    refused(
+        &["reproduce", "--verify", "100000000", "--out", "/tmp"],
+        2,
+        "--verify",
+    );
+    let m = tmp("m.json");
+    neurohjr_ok(&[&"train", &"--scenario", &s, &"--epochs", &"2", &"--out", &m]);
+    let m = m.display().to_string();
+    refused(
+        &[
+            "value",
+            "--model",
+            &m,
+            "--nodes",
+            "5000",
+            "--out",
+            "/dev/null",
+        ],
+        2,
+        "--nodes",
+    );
+}
+
+#[test]
+fn a_full_standard_output_is_an_io_error_not_a_panic() {
+    let s = tmp("full.json");
+    std::fs::write(&s, "{}").unwrap();
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = bin()
+        .args([
+            "simulate",
+            "--controller",
+            "straight",
+            "--json",
+            "--scenario",
+        ])
+        .arg(&s)
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with("error: cannot write to standard output"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -347,12 +347,14 @@ fn batched_field_matches_single_queries() {
     let cfg = ModelConfig::default();
     let m = PinnModel::init(&cfg, 3, &device);
     let w = PinnWeights::from_model(&m, cfg, String::new(), 0).unwrap();
-    let grid = neurohjr::hjr::Grid::new([45.0, 45.0], 17);
+    // 130² nodes: more than one evaluation chunk (16 384 points), so the chunks' seams are
+    // checked too (every 7th node).
+    let grid = neurohjr::hjr::Grid::new([45.0, 45.0], 130);
     let (v, u) = w.field(&grid);
     assert_eq!(v.len(), grid.len());
     assert_eq!(u.len(), grid.len());
     for j in 0..grid.ny {
-        for i in 0..grid.nx {
+        for i in (0..grid.nx).filter(|i| (i + j * grid.nx) % 7 == 0 || j == grid.ny - 1) {
             let (uq, vq) = w.eval(grid.node(i, j));
             let k = grid.idx(i, j);
             assert!(
@@ -418,4 +420,26 @@ fn the_sense_rule_switches_when_the_sensor_sees_and_the_verge_rule_does_not_care
     assert!((gap(s3) - 3.0).abs() < 0.15, "sense, ρ 3: {}", gap(s3));
     assert!((gap(s7) - 7.0).abs() < 0.15, "sense, ρ 7: {}", gap(s7));
     assert_ne!(s3, s7);
+}
+
+#[test]
+fn a_streak_of_non_finite_losses_ends_training() {
+    // Weights so large that every loss overflows: each step restores the same weights, so after
+    // MAX_NAN_STREAK non-finite losses in a row training says it diverged and takes no steps.
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let cfg = small_cfg();
+    let mut w = Trainer::new(&s, cfg, None).unwrap().weights().unwrap();
+    for l in &mut w.hidden {
+        l.w.iter_mut().for_each(|x| *x = 1e30);
+    }
+    w.value.w.iter_mut().for_each(|x| *x = 1e30);
+    let mut t = Trainer::new(&s, cfg, Some(&w)).unwrap();
+    let r = t.step(1000);
+    assert!(r.diverged);
+    assert_eq!(t.epoch, 0);
+    assert_eq!(t.nan_events, MAX_NAN_STREAK);
+    // train() returns at once instead of looping for ever.
+    let r = t.train(10, &mut |_| true);
+    assert!(r.diverged);
+    assert_eq!(t.nan_events, MAX_NAN_STREAK);
 }

@@ -1,6 +1,8 @@
 //! neurohjr: Hamilton-Jacobi reachability obstacle avoidance, learned by a PINN and solved on a
 //! grid, headless (this library, the CLI, the tests) and in the browser (the app).
 
+#![warn(missing_docs)]
+
 pub mod dynamics;
 pub mod hjr;
 pub mod scenario;

@@ -120,6 +120,16 @@ fn default_safety_margin() -> f64 {
 
 /// A static planning problem. Field names are the JSON schema; every field is optional in JSON and
 /// takes the paper's value when missing. Unknown fields (`name`, `notes`, `seed`, …) are ignored.
+///
+/// ```
+/// use neurohjr::Scenario;
+/// let s = Scenario::from_json(r#"{"obstacles": [[20, 20]]}"#).unwrap();
+/// assert_eq!(s.world, [45.0, 45.0]);
+/// assert_eq!(s.unsafe_radius(), 3.0); // R + δ
+/// // Refused with the field named: the goal inside an unsafe disc.
+/// let e = Scenario::from_json(r#"{"obstacles": [[40, 41]]}"#).unwrap_err();
+/// assert!(e.to_string().contains("goal"));
+/// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {
     /// World size `[W, H]` in metres; the world is `[0, W] × [0, H]`. Default `[45, 45]`.

@@ -434,6 +434,14 @@ impl NeuroHjrApp {
         self.live_retrain = on;
     }
 
+    /// Imports a scenario or weights JSON text as a paste or a dropped file would; false (with the
+    /// reason in the status line) when it was refused, in which case nothing changed.
+    pub fn import_json(&mut self, text: &str) -> bool {
+        let before = (self.state.clone(), self.train.weights_version);
+        self.import_text(text);
+        (self.state.clone(), self.train.weights_version) != before
+    }
+
     /// Sends a message to the worker (tests, the self-test of the error path).
     pub fn send_to_worker(&mut self, msg: ToWorker) {
         self.worker.send(msg);

@@ -425,6 +425,15 @@ pub(crate) fn setup(s: &Scenario, settings: &SolveSettings) -> Setup {
 }
 
 /// Solves for T on the grid of `settings` with the chosen method.
+///
+/// ```
+/// use neurohjr::hjr::{Method, SolveSettings, solve};
+/// use neurohjr::Scenario;
+/// // No obstacles: the minimum time under box control is the Chebyshev distance to the goal
+/// // disc, (40 − 1) − 0.5 = 38.5 s from the start.
+/// let t = solve(&Scenario::default(), &SolveSettings::new(Method::Sweep, 91)).unwrap();
+/// assert!((t.interpolate([1.0, 1.0]) - 38.5).abs() < 0.3);
+/// ```
 pub fn solve(s: &Scenario, settings: &SolveSettings) -> Result<ValueGrid, SolveError> {
     settings.validate()?;
     let setup = setup(s, settings);

@@ -162,6 +162,22 @@ pub struct StepReport {
 pub const MAX_NAN_STREAK: usize = 20;
 
 /// The training loop over one scenario.
+///
+/// ```
+/// use neurohjr::pinn::{Preset, TrainConfig, Trainer};
+/// use neurohjr::Scenario;
+/// let s = Scenario::builtin("scenario-1").unwrap();
+/// let mut cfg = TrainConfig::preset(Preset::Interactive);
+/// cfg.model.hidden = 16;
+/// cfg.sampling.n_collocation = 200;
+/// cfg.sampling.n_boundary = 100;
+/// let mut t = Trainer::new(&s, cfg, None).unwrap();
+/// let r = t.step(5);
+/// assert_eq!(r.epoch, 5);
+/// let w = t.weights().unwrap(); // portable weights: JSON, plain-Rust evaluation
+/// let (_u, v) = w.eval([10.0, 10.0]);
+/// assert!(v.is_finite());
+/// ```
 pub struct Trainer {
     cfg: TrainConfig,
     device: Device,

@@ -158,6 +158,18 @@ pub struct RunRecord {
 
 /// Runs `controller` in `world` (the truth) from `start`. The sensor reports the obstacles at
 /// `sensed` (same length as the world's obstacles; `None`: the true positions).
+///
+/// ```
+/// use neurohjr::sim::{RolloutConfig, StraightController, rollout};
+/// use neurohjr::Scenario;
+/// let s = Scenario::default();
+/// let mut c = StraightController::default();
+/// let run = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
+/// // Diagonally at full box speed (1 m/s per axis) the goal disc of 0.5 m is entered after
+/// // 39 − 0.5/√2 ≈ 38.65 s: on the 387th step of 0.1 s.
+/// assert!(run.metrics.reached);
+/// assert!((run.metrics.time_s - 38.7).abs() < 1e-9);
+/// ```
 pub fn rollout(
     world: &Scenario,
     start: Point,

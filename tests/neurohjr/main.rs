@@ -6,6 +6,7 @@ mod cli;
 mod dynamics;
 mod hjr;
 mod pinn;
+mod props;
 mod report;
 mod scenario;
 mod share;

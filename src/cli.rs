@@ -8,7 +8,8 @@ use neurohjr::pinn::{
 use neurohjr::report::{LatencyMode, ReproduceConfig};
 use neurohjr::scenario::{Placement, Scenario};
 use neurohjr::sim::{
-    Controller, HjrController, HjrControllerSettings, RolloutConfig, StraightController, rollout,
+    Controller, ControllerKind, HjrController, HjrControllerSettings, RolloutConfig,
+    StraightController, rollout,
 };
 use std::path::PathBuf;
 
@@ -50,7 +51,7 @@ enum Command {
         scenario: PathBuf,
         /// Controller: straight | hjr | neurohjr.
         #[arg(long, default_value = "hjr")]
-        controller: String,
+        controller: ControllerKind,
         /// Model file of the `neurohjr` controller (trained with the interactive preset when
         /// absent).
         #[arg(long)]
@@ -496,16 +497,16 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                 sensor_range: sensor_radius,
                 ..RolloutConfig::default()
             };
-            let mut ctrl: Box<dyn Controller> = match controller.as_str() {
-                "straight" => Box::new(StraightController::default()),
-                "hjr" => Box::new(HjrController::new(
+            let mut ctrl: Box<dyn Controller> = match controller {
+                ControllerKind::Straight => Box::new(StraightController::default()),
+                ControllerKind::Hjr => Box::new(HjrController::new(
                     HjrControllerSettings {
                         method,
                         ..HjrControllerSettings::default()
                     },
                     cfg.dynamics,
                 )),
-                "neurohjr" => {
+                ControllerKind::NeuroHjr => {
                     let w = match model {
                         Some(p) => load_model(&p, &s)?,
                         None => {
@@ -524,11 +525,6 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                         },
                         cfg.dynamics,
                     ))
-                }
-                other => {
-                    return Err(format!(
-                        "unknown controller `{other}` (straight|hjr|neurohjr)"
-                    ));
                 }
             };
             let rec = rollout(&s, s.start, None, ctrl.as_mut(), &cfg);

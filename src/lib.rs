@@ -15,5 +15,22 @@ pub mod report;
 pub mod share;
 pub mod worker;
 
+/// Parses JSON text into `T`; an error names the field it is about (`obstacles[2][0]: invalid
+/// type: …`) as well as the line and column.
+pub fn from_json_named<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        if path == "." || path.is_empty() {
+            e.into_inner().to_string()
+        } else {
+            format!("field `{path}`: {}", e.into_inner())
+        }
+    })?;
+    // Trailing characters after the value are an error, as in `serde_json::from_str`.
+    de.end().map_err(|e| e.to_string())?;
+    Ok(value)
+}
+
 #[cfg(feature = "app")]
 pub mod app;

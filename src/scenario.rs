@@ -200,8 +200,7 @@ impl Scenario {
                 "a scenario is a JSON object `{…}` (see the README's scenario format)".into(),
             ));
         }
-        let s: Scenario =
-            serde_json::from_str(text).map_err(|e| ScenarioError::Json(e.to_string()))?;
+        let s: Scenario = crate::from_json_named(text).map_err(ScenarioError::Json)?;
         s.validate()?;
         Ok(s)
     }

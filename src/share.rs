@@ -4,6 +4,7 @@
 //! strict base64url, the scenario's own validation and ranges on every setting. A refused payload
 //! gives a [`ShareError`] and the caller keeps (or falls back to) its current state.
 
+use crate::pinn::Preset;
 use crate::scenario::{Scenario, ScenarioError};
 use serde::{Deserialize, Serialize};
 
@@ -48,8 +49,8 @@ fn default_count() -> usize {
 fn default_sensor() -> f64 {
     5.0
 }
-fn default_preset() -> String {
-    "interactive".into()
+fn default_preset() -> Preset {
+    Preset::Interactive
 }
 fn default_epochs() -> usize {
     1500
@@ -85,7 +86,7 @@ pub struct SharedState {
     pub sensor_range: f64,
     /// Training preset, `interactive` or `paper`. Default `interactive`.
     #[serde(default = "default_preset")]
-    pub preset: String,
+    pub preset: Preset,
     /// Training epochs. Default 1500 (the interactive preset).
     #[serde(default = "default_epochs")]
     pub epochs: usize,
@@ -140,9 +141,6 @@ impl SharedState {
         if !(self.sensor_range.is_finite() && (0.5..=45.0).contains(&self.sensor_range)) {
             return Err(setting("sensor_range", "must be in [0.5, 45] m"));
         }
-        if self.preset != "interactive" && self.preset != "paper" {
-            return Err(setting("preset", "must be `interactive` or `paper`"));
-        }
         if !(1..=100_000).contains(&self.epochs) {
             return Err(setting("epochs", "must be in 1..=100000"));
         }
@@ -170,8 +168,7 @@ impl SharedState {
         }
         let bytes = base64url_decode(text)?;
         let json = std::str::from_utf8(&bytes).map_err(|e| ShareError::Json(e.to_string()))?;
-        let state: Self =
-            serde_json::from_str(json).map_err(|e| ShareError::Json(e.to_string()))?;
+        let state: Self = crate::from_json_named(json).map_err(ShareError::Json)?;
         state.validate()?;
         Ok(state)
     }

@@ -22,7 +22,7 @@ pub use client::BackendKind;
 pub use heat::Layer;
 pub use platform::log_line;
 
-use crate::pinn::{PinnWeights, Preset, TrainConfig};
+use crate::pinn::{PinnWeights, TrainConfig};
 use crate::scenario::Scenario;
 use crate::share::{SharedState, parse_url};
 use crate::sim::ControllerKind;
@@ -48,6 +48,28 @@ fn kind_color(c: ControllerKind) -> egui::Color32 {
         ControllerKind::NeuroHjr => egui::Color32::from_rgb(200, 40, 160),
         ControllerKind::Hjr => egui::Color32::from_rgb(230, 120, 0),
         ControllerKind::Straight => egui::Color32::from_rgb(90, 90, 90),
+    }
+}
+
+/// Where the start-up state came from (the `neurohjr: state` log line).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StateSource {
+    /// A link's `#s=…`.
+    Url,
+    /// The last session's storage.
+    Storage,
+    /// Neither: the default scenario.
+    Default,
+}
+
+impl StateSource {
+    /// The name in the log line.
+    pub fn name(self) -> &'static str {
+        match self {
+            StateSource::Url => "url",
+            StateSource::Storage => "storage",
+            StateSource::Default => "default",
+        }
     }
 }
 
@@ -156,12 +178,7 @@ pub fn install_fonts(ctx: &egui::Context) {
 
 /// The training settings of a shared state.
 fn train_config(st: &SharedState) -> TrainConfig {
-    let preset = if st.preset == "paper" {
-        Preset::Paper
-    } else {
-        Preset::Interactive
-    };
-    let mut c = TrainConfig::preset(preset);
+    let mut c = TrainConfig::preset(st.preset);
     c.epochs = st.epochs;
     c.lr = st.lr;
     c.seed = st.seed;
@@ -231,10 +248,10 @@ impl NeuroHjrApp {
     ) -> Self {
         let req = parse_url(&query, &fragment);
         let mut message = None;
-        let mut source = "default";
+        let mut source = StateSource::Default;
         let state = match req.state {
             Some(Ok(s)) => {
-                source = "url";
+                source = StateSource::Url;
                 s
             }
             Some(Err(e)) => {
@@ -248,20 +265,23 @@ impl NeuroHjrApp {
             }
             None => match stored_state {
                 Some(s) => {
-                    source = "storage";
+                    source = StateSource::Storage;
                     s
                 }
                 None => SharedState::default(),
             },
         };
         log_line(&format!(
-            "state {source} obstacles={} scenario={}",
+            "state {} obstacles={} scenario={}",
+            source.name(),
             state.scenario.obstacles.len(),
             state.scenario.content_hash()
         ));
         // Weights from storage are kept only for the world they were trained on.
         let weights = stored_weights
-            .filter(|w| source != "url" || w.scenario_hash == state.scenario.content_hash())
+            .filter(|w| {
+                source != StateSource::Url || w.scenario_hash == state.scenario.content_hash()
+            })
             .filter(|w| w.validate().is_ok());
         let json_text = state.scenario.to_json();
         let run_settings = RunSettings {

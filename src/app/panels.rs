@@ -3,7 +3,7 @@
 use super::view::Tool;
 use super::{Layer, NeuroHjrApp, kind_color, platform, plot};
 use crate::hjr::Method;
-use crate::pinn::SwitchRule;
+use crate::pinn::{Preset, SwitchRule};
 use crate::report::mean_std;
 use crate::scenario::{MAX_OBSTACLES, Placement, Scenario, random_obstacles};
 use crate::sim::{ControllerKind, Metrics};
@@ -223,20 +223,20 @@ fn layer_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
 
 fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Training");
-    let mut preset = app.state.preset.clone();
+    let mut preset = app.state.preset;
+    let name = |p: Preset| match p {
+        Preset::Interactive => "interactive",
+        Preset::Paper => "paper",
+    };
     egui::ComboBox::from_label("preset")
-        .selected_text(&preset)
+        .selected_text(name(preset))
         .show_ui(ui, |ui| {
-            ui.selectable_value(&mut preset, "interactive".to_string(), "interactive");
-            ui.selectable_value(&mut preset, "paper".to_string(), "paper");
+            for p in [Preset::Interactive, Preset::Paper] {
+                ui.selectable_value(&mut preset, p, name(p));
+            }
         });
     if preset != app.state.preset {
-        let p = if preset == "paper" {
-            crate::pinn::Preset::Paper
-        } else {
-            crate::pinn::Preset::Interactive
-        };
-        let c = crate::pinn::TrainConfig::preset(p);
+        let c = crate::pinn::TrainConfig::preset(preset);
         app.state.preset = preset;
         app.state.epochs = c.epochs;
         app.state.lr = c.lr;
@@ -548,7 +548,10 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.strong(h);
             }
             ui.end_row();
-            for (name, ms) in [("neurohjr", &nn), ("hjr", &hj)] {
+            for (name, ms) in [
+                (ControllerKind::NeuroHjr.name(), &nn),
+                (ControllerKind::Hjr.name(), &hj),
+            ] {
                 if ms.is_empty() {
                     continue;
                 }

@@ -229,7 +229,7 @@ fn box_speed(u: Point, u_max: f64) -> Point {
 
 impl Controller for NeuroHjrController {
     fn name(&self) -> &str {
-        "neurohjr"
+        crate::sim::ControllerKind::NeuroHjr.name()
     }
     fn reset(&mut self) {
         self.neural = false;

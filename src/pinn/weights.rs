@@ -164,8 +164,7 @@ impl PinnWeights {
 
     /// Parses and checks weights from JSON: shapes consistent with the config, all finite.
     pub fn from_json(text: &str) -> Result<Self, PinnError> {
-        let w: PinnWeights =
-            serde_json::from_str(text).map_err(|e| PinnError::Model(e.to_string()))?;
+        let w: PinnWeights = crate::from_json_named(text).map_err(PinnError::Model)?;
         w.validate()?;
         Ok(w)
     }

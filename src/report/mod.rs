@@ -221,8 +221,8 @@ impl ReproduceConfig {
 pub struct RunRow {
     /// Built-in scenario name.
     pub scenario: String,
-    /// `neurohjr` or `hjr`.
-    pub method: String,
+    /// The method.
+    pub method: McMethod,
     /// Run index (the same perturbation for both methods).
     pub run: usize,
     /// Sensor radius, m.
@@ -382,9 +382,38 @@ fn salt(name: &str) -> u64 {
         .fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(u64::from(b)))
 }
 
-/// The Monte Carlo's methods: NeuroHJR (with its one-step safety check, the default), the same
-/// network without the check, and conventional HJR.
-pub const METHODS: [&str; 3] = ["neurohjr", "neurohjr-alone", "hjr"];
+/// A method of the evaluation's tables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum McMethod {
+    /// NeuroHJR with its one-step safety check (the default).
+    #[serde(rename = "neurohjr")]
+    NeuroHjr,
+    /// The same network without the check: the network's own record.
+    #[serde(rename = "neurohjr-alone")]
+    NeuroHjrAlone,
+    /// Conventional grid HJR.
+    #[serde(rename = "hjr")]
+    Hjr,
+}
+
+impl McMethod {
+    /// The name in the tables and `report.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            McMethod::NeuroHjr => "neurohjr",
+            McMethod::NeuroHjrAlone => "neurohjr-alone",
+            McMethod::Hjr => "hjr",
+        }
+    }
+
+    /// Whether the method drives the network (and so has a switching rule).
+    pub fn is_network(self) -> bool {
+        self != McMethod::Hjr
+    }
+}
+
+/// The Monte Carlo's methods, in table order.
+pub const METHODS: [McMethod; 3] = [McMethod::NeuroHjr, McMethod::NeuroHjrAlone, McMethod::Hjr];
 
 /// Runs `runs` perturbed runs of each of `methods` (of the [`METHODS`]) on `s` with sensor
 /// radius `rho`, NeuroHJR switching by `switch`.
@@ -395,7 +424,7 @@ fn monte_carlo(
     cfg: &ReproduceConfig,
     rho: f64,
     switch: SwitchRule,
-    methods: &[&str],
+    methods: &[McMethod],
 ) -> Vec<RunRow> {
     let idx: Vec<usize> = (0..cfg.runs).collect();
     let rows = par_map(&idx, |&k| {
@@ -403,11 +432,11 @@ fn monte_carlo(
         let mut out = Vec::with_capacity(methods.len());
         for &method in methods {
             let (mut ctrl, per_unit): (Box<dyn Controller>, f64) = match method {
-                "neurohjr" | "neurohjr-alone" => (
+                McMethod::NeuroHjr | McMethod::NeuroHjrAlone => (
                     Box::new(NeuroHjrController::new(
                         w.clone(),
                         NeuroHjrSettings {
-                            shield: method == "neurohjr",
+                            shield: method == McMethod::NeuroHjr,
                             switch,
                             ..NeuroHjrSettings::default()
                         },
@@ -434,7 +463,7 @@ fn monte_carlo(
             let rec = rollout(s, start, Some(&sensed), ctrl.as_mut(), &rc);
             out.push(RunRow {
                 scenario: name.to_string(),
-                method: method.to_string(),
+                method,
                 run: k,
                 sensor_radius: rho,
                 switch,
@@ -625,11 +654,19 @@ pub fn reproduce(
                     cfg,
                     *rho,
                     cfg.switch,
-                    &["neurohjr", "hjr"],
+                    &[McMethod::NeuroHjr, McMethod::Hjr],
                 ));
             }
             for rule in SwitchRule::ALL.into_iter().filter(|r| *r != cfg.switch) {
-                runs.extend(monte_carlo(name, s, w, cfg, *rho, rule, &["neurohjr"]));
+                runs.extend(monte_carlo(
+                    name,
+                    s,
+                    w,
+                    cfg,
+                    *rho,
+                    rule,
+                    &[McMethod::NeuroHjr],
+                ));
             }
         }
     }

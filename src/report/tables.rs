@@ -1,6 +1,6 @@
 //! The report's tables as Markdown and CSV, with the paper's figures beside ours.
 
-use super::{Report, RunRow, mean_std};
+use super::{McMethod, Report, RunRow, mean_std};
 use crate::pinn::SwitchRule;
 
 /// The paper's Table I (travel time, s): (NeuroHJR, conventional HJR) per scenario.
@@ -62,7 +62,7 @@ pub type Tables = Vec<Table>;
 
 /// The runs of one scenario, method and sensor radius, NeuroHJR's with the configured
 /// switching rule.
-fn select<'a>(r: &'a Report, scen: &str, method: &str, rho: f64) -> Vec<&'a RunRow> {
+fn select<'a>(r: &'a Report, scen: &str, method: McMethod, rho: f64) -> Vec<&'a RunRow> {
     select_rule(r, scen, method, rho, r.config.switch)
 }
 
@@ -70,7 +70,7 @@ fn select<'a>(r: &'a Report, scen: &str, method: &str, rho: f64) -> Vec<&'a RunR
 fn select_rule<'a>(
     r: &'a Report,
     scen: &str,
-    method: &str,
+    method: McMethod,
     rho: f64,
     rule: SwitchRule,
 ) -> Vec<&'a RunRow> {
@@ -80,7 +80,7 @@ fn select_rule<'a>(
             x.scenario == scen
                 && x.method == method
                 && (x.sensor_radius - rho).abs() < 1e-9
-                && (method == "hjr" || x.switch == rule)
+                && (!method.is_network() || x.switch == rule)
         })
         .collect()
 }
@@ -141,8 +141,8 @@ pub fn tables(r: &Report) -> Tables {
         let mut rows = Vec::new();
         let (mut nn_means, mut hj_means) = (Vec::new(), Vec::new());
         for (i, scen) in names.iter().enumerate() {
-            let nn = select(r, scen, "neurohjr", rho);
-            let hj = select(r, scen, "hjr", rho);
+            let nn = select(r, scen, McMethod::NeuroHjr, rho);
+            let hj = select(r, scen, McMethod::Hjr, rho);
             let (a, b) = (stat(&nn, f), stat(&hj, f));
             if let Some((m, _)) = a {
                 nn_means.push(m);
@@ -206,8 +206,8 @@ pub fn tables(r: &Report) -> Tables {
     for &scen in &names {
         for rule in SwitchRule::ALL {
             for rho in &r.config.ablation_radii {
-                let nn = select_rule(r, scen, "neurohjr", *rho, rule);
-                let hj = select(r, scen, "hjr", *rho);
+                let nn = select_rule(r, scen, McMethod::NeuroHjr, *rho, rule);
+                let hj = select(r, scen, McMethod::Hjr, *rho);
                 if nn.is_empty() && hj.is_empty() {
                     continue;
                 }
@@ -271,7 +271,7 @@ pub fn tables(r: &Report) -> Tables {
             );
             rows.push(vec![
                 scen.to_string(),
-                method.to_string(),
+                method.name().to_string(),
                 x.len().to_string(),
                 count(|r| r.metrics.reached),
                 count(|r| r.metrics.collided),

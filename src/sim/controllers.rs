@@ -1,6 +1,6 @@
 //! The grid-based controllers: straight line, and conventional HJR that replans on new obstacles.
 
-use super::{ControlOutput, Controller, Mode, Observation};
+use super::{ControlOutput, Controller, ControllerKind, Mode, Observation};
 use crate::dynamics::BoxDynamics;
 use crate::hjr::{self, HjrPolicy, Method, PolicySettings, SolveSettings};
 use crate::scenario::Point;
@@ -28,7 +28,7 @@ pub fn straight_control(p: Point, goal: Point, dynamics: &BoxDynamics) -> Point 
 
 impl Controller for StraightController {
     fn name(&self) -> &str {
-        "straight"
+        ControllerKind::Straight.name()
     }
     fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
         ControlOutput::simple(
@@ -93,7 +93,7 @@ impl HjrController {
 
 impl Controller for HjrController {
     fn name(&self) -> &str {
-        "hjr"
+        ControllerKind::Hjr.name()
     }
     fn reset(&mut self) {
         self.policy = None;

@@ -61,6 +61,16 @@ impl ControllerKind {
     }
 }
 
+impl std::str::FromStr for ControllerKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        ControllerKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("unknown controller `{s}` (straight|hjr|neurohjr)"))
+    }
+}
+
 /// What a controller sees at one step.
 #[derive(Debug, Clone, Copy)]
 pub struct Observation<'a> {

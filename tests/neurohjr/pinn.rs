@@ -354,7 +354,7 @@ fn batched_field_matches_single_queries() {
     assert_eq!(v.len(), grid.len());
     assert_eq!(u.len(), grid.len());
     for j in 0..grid.ny {
-        for i in (0..grid.nx).filter(|i| (i + j * grid.nx) % 7 == 0 || j == grid.ny - 1) {
+        for i in (0..grid.nx).filter(|i| (i + j * grid.nx).is_multiple_of(7) || j == grid.ny - 1) {
             let (uq, vq) = w.eval(grid.node(i, j));
             let k = grid.idx(i, j);
             assert!(

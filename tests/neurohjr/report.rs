@@ -96,9 +96,9 @@ fn reproduce_quick_writes_complete_consistent_tables() {
             .iter()
             .filter(|r| {
                 r.scenario == row[0]
-                    && r.method == row[1]
+                    && r.method.name() == row[1]
                     && r.sensor_radius == 5.0
-                    && (r.method == "hjr" || r.switch == report.config.switch)
+                    && (!r.method.is_network() || r.switch == report.config.switch)
             })
             .collect();
         assert_eq!(row[2], runs.len().to_string());

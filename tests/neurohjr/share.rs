@@ -38,7 +38,7 @@ fn shared_state_round_trips() {
     s.scenario.obstacles.push([7.25, 30.5]);
     s.seed = 99;
     s.sensor_range = 7.0;
-    s.preset = "paper".into();
+    s.preset = neurohjr::pinn::Preset::Paper;
     let back = SharedState::decode(&s.encode()).unwrap();
     assert_eq!(back, s);
     // Missing fields take the defaults.
@@ -79,15 +79,10 @@ fn hostile_payloads_are_refused_with_a_reason() {
         (enc(r#"{"lr":-1}"#), |e| {
             matches!(e, ShareError::Setting { field: "lr", .. })
         }),
-        (enc(r#"{"preset":"<script>"}"#), |e| {
-            matches!(
-                e,
-                ShareError::Setting {
-                    field: "preset",
-                    ..
-                }
-            )
-        }),
+        (
+            enc(r#"{"preset":"<script>"}"#),
+            |e| matches!(e, ShareError::Json(m) if m.contains("`preset`")),
+        ),
         (enc(r#"{"epochs":0}"#), |e| {
             matches!(
                 e,

@@ -39,7 +39,7 @@ fn settings() -> NeuroHjrSettings {
         st.source = ControlSource::Value;
     }
     st.filter_band = env("BAND", st.filter_band);
-    st.shield = std::env::var("NOSHIELD").is_err();
+    st.safety_check = std::env::var("NOSHIELD").is_err();
     st
 }
 
@@ -163,11 +163,11 @@ fn main() {
                     verify_k: k,
                     ..Default::default()
                 };
-                for shield in [false, true] {
-                    let v = verify(name, &s, &w, &rc, shield);
+                for safety_check in [false, true] {
+                    let v = verify(name, &s, &w, &rc, safety_check);
                     println!(
                         "  verify (check {}): {} of {} violated, {} reached",
-                        if shield { "on" } else { "off" },
+                        if safety_check { "on" } else { "off" },
                         v.violations,
                         v.k,
                         v.reached

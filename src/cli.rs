@@ -519,7 +519,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                     Box::new(NeuroHjrController::new(
                         w,
                         NeuroHjrSettings {
-                            shield: !no_safety_check,
+                            safety_check: !no_safety_check,
                             switch,
                             ..NeuroHjrSettings::default()
                         },

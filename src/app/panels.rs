@@ -485,7 +485,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.label(format!("{:.1}", m.path_length_m));
                 ui.label(format!("{:.2}", m.min_clearance_m));
                 ui.label(if m.collided { "1" } else { "0" });
-                ui.label(m.shielded_steps.to_string())
+                ui.label(m.vetoed_steps.to_string())
                     .on_hover_text("steps the safety check replaced");
                 ui.label(format!("{:.3}", m.compute_s));
                 ui.end_row();

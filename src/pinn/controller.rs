@@ -76,14 +76,14 @@ pub struct NeuroHjrSettings {
     pub filter_band: f64,
     /// One-step safety check against the sensed obstacles, the same check the grid policy makes:
     /// where the network's command would step into a sensed unsafe disc (or deeper into one),
-    /// or out of the world, the safe direction of [`SHIELD_DIRECTIONS`] closest to it is driven
-    /// instead, and the step is recorded as [`Mode::Shield`]. Default true; false shows the
+    /// or out of the world, the safe direction of [`CHECK_DIRECTIONS`] closest to it is driven
+    /// instead, and the step is recorded as [`Mode::Vetoed`]. Default true; false shows the
     /// network alone.
-    pub shield: bool,
+    pub safety_check: bool,
 }
 
 /// Directions the safety check chooses from (evenly spaced, at the full box speed).
-pub const SHIELD_DIRECTIONS: usize = 32;
+pub const CHECK_DIRECTIONS: usize = 32;
 
 impl Default for NeuroHjrSettings {
     fn default() -> Self {
@@ -94,7 +94,7 @@ impl Default for NeuroHjrSettings {
             full_speed: true,
             filter_band: 1.0,
             source: ControlSource::Head,
-            shield: true,
+            safety_check: true,
         }
     }
 }
@@ -181,9 +181,9 @@ impl NeuroHjrController {
 impl NeuroHjrController {
     /// The one-step safety check: `u` if its step from `p` keeps out of the sensed unsafe discs
     /// (or, from inside one, gets no deeper) and inside the world (when it starts there), else
-    /// the closest safe direction of [`SHIELD_DIRECTIONS`] at the full box speed, else a stop.
+    /// the closest safe direction of [`CHECK_DIRECTIONS`] at the full box speed, else a stop.
     /// The flag says whether `u` was replaced.
-    fn shield(&self, p: Point, u: Point, map: &Scenario) -> (Point, bool) {
+    fn safety_check(&self, p: Point, u: Point, map: &Scenario) -> (Point, bool) {
         let known = &map.obstacles;
         let rd = map.unsafe_radius();
         let here = unsafe_distance(p, known, rd);
@@ -204,8 +204,8 @@ impl NeuroHjrController {
         // Closest in direction: the largest cosine with `u` (|u| is the same for every
         // candidate, so it is left out).
         let mut best: Option<(f64, Point)> = None;
-        for k in 0..SHIELD_DIRECTIONS {
-            let a = std::f64::consts::TAU * k as f64 / SHIELD_DIRECTIONS as f64;
+        for k in 0..CHECK_DIRECTIONS {
+            let a = std::f64::consts::TAU * k as f64 / CHECK_DIRECTIONS as f64;
             let c = box_speed([a.cos(), a.sin()], self.dynamics.u_max);
             let score = (c[0] * u[0] + c[1] * u[1]) / c[0].hypot(c[1]);
             if safe(c) && best.is_none_or(|(b, _)| score > b) {
@@ -266,14 +266,14 @@ impl Controller for NeuroHjrController {
             let u = self.full_speed(base);
             let filtered = self.filter(u, v, g, p, obs.map.goal);
             let u = self.full_speed(filtered);
-            let (u, vetoed) = if self.settings.shield {
-                self.shield(p, u, obs.map)
+            let (u, vetoed) = if self.settings.safety_check {
+                self.safety_check(p, u, obs.map)
             } else {
                 (u, false)
             };
             ControlOutput {
                 u,
-                mode: if vetoed { Mode::Shield } else { Mode::Neural },
+                mode: if vetoed { Mode::Vetoed } else { Mode::Neural },
                 replanned: false,
                 work: 1,
                 unreachable: false,

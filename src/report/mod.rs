@@ -269,10 +269,11 @@ pub struct VerifyRow {
     pub beta: f64,
     /// Whether the controller's one-step safety check was on (false: the network alone).
     #[serde(default)]
-    pub shield: bool,
+    #[serde(alias = "shield")]
+    pub safety_check: bool,
     /// Steps the safety check replaced, over all K rollouts.
-    #[serde(default)]
-    pub shielded_steps: usize,
+    #[serde(default, alias = "shielded_steps")]
+    pub vetoed_steps: usize,
     /// Rollouts that left the world rectangle.
     #[serde(default)]
     pub left_world: usize,
@@ -436,7 +437,7 @@ fn monte_carlo(
                     Box::new(NeuroHjrController::new(
                         w.clone(),
                         NeuroHjrSettings {
-                            shield: method == McMethod::NeuroHjr,
+                            safety_check: method == McMethod::NeuroHjr,
                             switch,
                             ..NeuroHjrSettings::default()
                         },
@@ -531,13 +532,13 @@ pub fn accuracy(name: &str, s: &Scenario, w: &PinnWeights, nodes: usize, clip: f
 }
 
 /// Rolls out NeuroHJR from `k` uniform safe starts and bounds the violation rate, with its
-/// one-step safety check on or off (`shield`; off verifies the network alone).
+/// one-step safety check on or off (`safety_check`; off verifies the network alone).
 pub fn verify(
     name: &str,
     s: &Scenario,
     w: &PinnWeights,
     cfg: &ReproduceConfig,
-    shield: bool,
+    safety_check: bool,
 ) -> VerifyRow {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ salt(name) ^ 0xabcd);
     let rd = s.unsafe_radius();
@@ -554,7 +555,7 @@ pub fn verify(
     }
     let results = par_map(&starts, |p| {
         let settings = NeuroHjrSettings {
-            shield,
+            safety_check,
             switch: cfg.switch,
             ..Default::default()
         };
@@ -564,7 +565,7 @@ pub fn verify(
             ..Default::default()
         };
         let m = rollout(s, *p, None, &mut c, &rc).metrics;
-        (m.violated, m.reached, m.shielded_steps, m.left_world)
+        (m.violated, m.reached, m.vetoed_steps, m.left_world)
     });
     let violations = results.iter().filter(|r| r.0).count();
     VerifyRow {
@@ -574,8 +575,8 @@ pub fn verify(
         reached: results.iter().filter(|r| r.1).count(),
         upper_bound: clopper_pearson_upper(violations, cfg.verify_k, cfg.beta),
         beta: cfg.beta,
-        shield,
-        shielded_steps: results.iter().map(|r| r.2).sum(),
+        safety_check,
+        vetoed_steps: results.iter().map(|r| r.2).sum(),
         left_world: results.iter().filter(|r| r.3).count(),
     }
 }
@@ -684,8 +685,8 @@ pub fn reproduce(
             cfg.accuracy_nodes,
             train.sampling.value_clip,
         ));
-        for shield in [false, true] {
-            verification.push(verify(name, s, w, cfg, shield));
+        for safety_check in [false, true] {
+            verification.push(verify(name, s, w, cfg, safety_check));
         }
     }
     progress("done", 1.0);

@@ -120,7 +120,7 @@ fn path(
         .draw_series(
             trace
                 .iter()
-                .filter(|t| t.mode == Mode::Shield)
+                .filter(|t| t.mode == Mode::Vetoed)
                 .map(|t| Circle::new((t.p[0], t.p[1]), 3, RGBColor(20, 170, 90).filled())),
         )
         .map_err(e)?;

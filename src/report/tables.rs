@@ -266,7 +266,7 @@ pub fn tables(r: &Report) -> Tables {
             let hold = mean_std(&x.iter().map(|r| r.metrics.hold_s).collect::<Vec<_>>());
             let vetoed = mean_std(
                 &x.iter()
-                    .map(|r| r.metrics.shielded_steps as f64)
+                    .map(|r| r.metrics.vetoed_steps as f64)
                     .collect::<Vec<_>>(),
             );
             rows.push(vec![
@@ -357,8 +357,8 @@ pub fn tables(r: &Report) -> Tables {
             .map(|v| {
                 vec![
                     v.scenario.clone(),
-                    if v.shield {
-                        format!("on ({} steps vetoed)", v.shielded_steps)
+                    if v.safety_check {
+                        format!("on ({} steps vetoed)", v.vetoed_steps)
                     } else {
                         "off (network alone)".to_string()
                     },

@@ -24,7 +24,8 @@ pub enum Mode {
     Neural,
     /// NeuroHJR's command vetoed by the one-step safety check against the sensed obstacles (the
     /// check the grid policy also makes); the nearest safe direction was driven instead.
-    Shield,
+    #[serde(alias = "shield")]
+    Vetoed,
     /// Grid HJR optimal control.
     Hjr,
     /// Holding still while a plan is computed (latency model).

@@ -81,9 +81,10 @@ pub struct Metrics {
     pub hold_s: f64,
     /// Number of replans.
     pub replans: usize,
-    /// Steps whose command the controller's own safety check replaced ([`Mode::Shield`]).
+    /// Steps whose command the controller's own safety check replaced ([`Mode::Vetoed`]).
     #[serde(default)]
-    pub shielded_steps: usize,
+    #[serde(alias = "shielded_steps")]
+    pub vetoed_steps: usize,
     /// Left the world rectangle [0, W] × [0, H] at some step (the run goes on; the networks are
     /// trained on the world only, and the grid solver knows nothing outside it).
     #[serde(default)]
@@ -107,7 +108,7 @@ impl std::fmt::Display for Metrics {
             self.path_length_m,
             self.min_clearance_m,
             self.compute_s,
-            self.shielded_steps,
+            self.vetoed_steps,
             self.left_world
         )
     }
@@ -227,7 +228,7 @@ impl Rollout {
             compute_s: 0.0,
             hold_s: 0.0,
             replans: 0,
-            shielded_steps: 0,
+            vetoed_steps: 0,
             left_world: !world.contains(p),
             reason: None,
         };
@@ -318,8 +319,8 @@ impl Rollout {
                 p: self.p,
             });
         }
-        if out.mode == Mode::Shield {
-            m.shielded_steps += 1;
+        if out.mode == Mode::Vetoed {
+            m.vetoed_steps += 1;
         }
         // Computing a plan (or a network evaluation) stalls the vehicle under a latency model.
         if out.replanned || out.work > 0 {

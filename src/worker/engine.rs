@@ -21,6 +21,8 @@ pub const SNAPSHOT_EVERY_S: f64 = 0.5;
 pub const FIELD_TRAINING: usize = 64;
 /// Heatmap nodes per axis when training stops.
 pub const FIELD_IDLE: usize = 128;
+/// Share of a slice a run under way takes while training goes on (all of it otherwise).
+pub const RUN_SHARE: f64 = 0.125;
 /// Control steps of a run between clock checks.
 const RUN_CHUNK: usize = 64;
 
@@ -711,9 +713,9 @@ impl Engine {
     }
 
     /// Works for about `budget_ms` (one slice between messages) and returns what it has to say.
-    /// Queued jobs start first; then a run under way takes a quarter of the slice and training
-    /// (and a Monte Carlo or sweep) the rest, so that the routes follow training without
-    /// slowing it by more than a quarter.
+    /// Queued jobs start first; then a run under way takes [`RUN_SHARE`] of the slice and
+    /// training (and a Monte Carlo or sweep) the rest, so that the routes follow training
+    /// without slowing it by more than that share.
     pub fn work(&mut self, budget_ms: f64) -> Vec<FromWorker> {
         let clock = Instant::now();
         while elapsed_ms(clock) < budget_ms {
@@ -725,11 +727,11 @@ impl Engine {
             }
             let mut did = false;
             if self.active.is_some() {
-                self.advance_run(budget_ms / 4.0);
+                self.advance_run(budget_ms * RUN_SHARE);
                 did = true;
             }
             if self.training {
-                self.train_for(budget_ms * 0.75);
+                self.train_for(budget_ms * (1.0 - RUN_SHARE));
                 did = true;
             }
             if self.mc.is_some() {

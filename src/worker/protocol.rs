@@ -49,7 +49,7 @@ impl RunSettings {
     /// NeuroHJR's controller settings from these.
     pub fn neurohjr(&self) -> NeuroHjrSettings {
         NeuroHjrSettings {
-            shield: self.safety_check,
+            safety_check: self.safety_check,
             switch: self.switch,
             ..NeuroHjrSettings::default()
         }

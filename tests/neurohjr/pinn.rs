@@ -248,28 +248,28 @@ fn interactive_policy_reaches_the_three_builtins() {
             let mut t = Trainer::new(&s, TrainConfig::preset(Preset::Interactive), None).unwrap();
             t.step(1500);
             let w = t.weights().unwrap();
-            [true, false].map(|shield| {
+            [true, false].map(|safety_check| {
                 let settings = NeuroHjrSettings {
-                    shield,
+                    safety_check,
                     ..NeuroHjrSettings::default()
                 };
                 let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
                 let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
-                (name, shield, rec)
+                (name, safety_check, rec)
             })
         })
         .collect();
-    for (name, shield, rec) in results.into_iter().flatten() {
+    for (name, safety_check, rec) in results.into_iter().flatten() {
         let m = &rec.metrics;
-        println!("{name} shield {shield}: {m:?}");
+        println!("{name} safety_check {safety_check}: {m:?}");
         assert!(
             m.reached && !m.collided && !m.violated,
-            "{name} shield {shield}: {m:?}"
+            "{name} safety_check {safety_check}: {m:?}"
         );
         let modes = |mode| rec.trace.iter().any(|t| t.mode == mode);
         assert!(modes(Mode::Neural), "{name}: never switched");
         assert!(modes(Mode::Straight), "{name}");
-        assert!(shield || m.shielded_steps == 0);
+        assert!(safety_check || m.vetoed_steps == 0);
     }
 }
 
@@ -290,9 +290,9 @@ fn safety_check_keeps_an_untrained_network_out_of_the_sensed_discs() {
     let m = &rec.metrics;
     println!("{m:?}");
     assert!(!m.violated && !m.collided, "{m:?}");
-    let shielded = rec.trace.iter().filter(|t| t.mode == Mode::Shield).count();
-    assert!(shielded > 0, "the check never fired: {m:?}");
-    assert_eq!(shielded, m.shielded_steps);
+    let vetoed = rec.trace.iter().filter(|t| t.mode == Mode::Vetoed).count();
+    assert!(vetoed > 0, "the check never fired: {m:?}");
+    assert_eq!(vetoed, m.vetoed_steps);
 }
 
 #[test]
@@ -319,16 +319,16 @@ fn safety_check_keeps_the_vehicle_in_the_world() {
             0,
         )
         .unwrap();
-        for shield in [true, false] {
+        for safety_check in [true, false] {
             let settings = NeuroHjrSettings {
-                shield,
+                safety_check,
                 ..NeuroHjrSettings::default()
             };
             let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
             let rec = rollout(&s, s.start, None, &mut c, &rc);
             let outside = rec.trace.iter().any(|t| !s.contains(t.p));
             assert_eq!(outside, rec.metrics.left_world, "seed {seed}");
-            if shield {
+            if safety_check {
                 assert!(!outside, "seed {seed}: left the world with the check on");
             } else {
                 left_alone += usize::from(outside);

@@ -154,7 +154,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     // Verification with the check off and on, per scenario; the check never fires when off.
     assert_eq!(report.verification.len(), 2 * 3);
     for v in &report.verification {
-        assert!(v.shield || v.shielded_steps == 0);
+        assert!(v.safety_check || v.vetoed_steps == 0);
         assert_eq!(v.k, 200);
         assert!(v.upper_bound >= v.violations as f64 / v.k as f64);
     }

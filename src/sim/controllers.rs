@@ -43,7 +43,8 @@ impl Controller for StraightController {
 pub struct HjrControllerSettings {
     /// Grid method. Default level set (the paper's conventional solver).
     pub method: Method,
-    /// Grid spacing, metres. Default 0.5.
+    /// Grid spacing, metres (coarser where the world would need more than [`MAX_REPLAN_NODES`]
+    /// per axis). Default 0.5.
     pub spacing: f64,
     /// Policy dead band. Default 0.05.
     pub policy: PolicySettings,
@@ -58,6 +59,9 @@ impl Default for HjrControllerSettings {
         }
     }
 }
+
+/// Largest grid, nodes per axis, of one replan of [`HjrController`].
+pub const MAX_REPLAN_NODES: usize = 401;
 
 /// Conventional HJR: re-solves T on a coarse grid with the known obstacles whenever the map
 /// changes, then follows u*.
@@ -105,7 +109,11 @@ impl Controller for HjrController {
         let mut work = 0;
         if self.policy.is_none() || obs.map_version != self.version {
             let longest = obs.map.world[0].max(obs.map.world[1]);
-            let nodes = ((longest / self.settings.spacing).round() as usize + 1).clamp(3, 4001);
+            // At most MAX_REPLAN_NODES per axis: a large world gets a coarser grid rather than
+            // a replan of millions of nodes (the paper's 45 m world: 91 nodes at 0.5 m).
+            let nodes = ((longest / self.settings.spacing).round() as usize)
+                .saturating_add(1)
+                .clamp(3, MAX_REPLAN_NODES);
             let mut st = SolveSettings::new(self.settings.method, nodes);
             st.u_max = self.dynamics.u_max;
             // Settings built here are always valid; fall back to holding still if not.

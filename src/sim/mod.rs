@@ -5,7 +5,7 @@ pub(crate) mod controllers;
 mod rollout;
 mod sensor;
 
-pub use controllers::{HjrController, HjrControllerSettings, StraightController};
+pub use controllers::{HjrController, HjrControllerSettings, MAX_REPLAN_NODES, StraightController};
 pub use rollout::{
     Latency, Metrics, Reason, Rollout, RolloutConfig, RunEvent, RunRecord, TraceStep, rollout,
 };

@@ -183,3 +183,41 @@ fn a_rollout_in_slices_is_the_rollout_in_one_go() {
         whole.metrics.replans
     );
 }
+
+#[test]
+fn a_large_world_replans_on_a_bounded_grid() {
+    // 1000 m × 1000 m (the largest world allowed) at 0.5 m would be 2001² nodes a replan; the
+    // controller coarsens to MAX_REPLAN_NODES per axis and still reaches the goal.
+    use neurohjr::sim::{HjrController, HjrControllerSettings, MAX_REPLAN_NODES};
+    let s = Scenario {
+        world: [1000.0, 1000.0],
+        start: [10.0, 10.0],
+        goal: [60.0, 40.0],
+        obstacles: vec![[35.0, 25.0]],
+        ..Scenario::default()
+    };
+    s.validate().unwrap();
+    let settings = HjrControllerSettings {
+        method: neurohjr::hjr::Method::Sweep,
+        ..Default::default()
+    };
+    let mut c = HjrController::new(settings, Default::default());
+    // The modelled latency at 1 s per work unit makes the hold time the work done.
+    let cfg = RolloutConfig {
+        latency: neurohjr::sim::Latency::Modeled(1.0),
+        max_time: 1e12,
+        ..RolloutConfig::default()
+    };
+    let rec = rollout(&s, s.start, None, &mut c, &cfg);
+    assert!(
+        rec.metrics.reached && !rec.metrics.collided,
+        "{:?}",
+        rec.metrics
+    );
+    assert!(rec.metrics.replans >= 1);
+    // Node updates per replan: a few dozen sweeps over MAX² nodes at most (a 2001² grid would
+    // need more than that in its first four sweeps).
+    let per_replan = rec.metrics.hold_s / rec.metrics.replans as f64;
+    let bound = 50.0 * (MAX_REPLAN_NODES * MAX_REPLAN_NODES) as f64;
+    assert!(per_replan <= bound, "{per_replan} node updates a replan");
+}

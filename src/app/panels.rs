@@ -579,10 +579,13 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 mean(&hj, |m| m.path_length_m),
             )
         {
+            let pct = |a, b| {
+                crate::report::reduction_pct(a, b).map_or("–".into(), |p| format!("{p:.1}"))
+            };
             ui.label(format!(
-                "Table I: time reduction {:.1} %   Table II: efficiency {:.1} %",
-                100.0 * (th - tn) / th,
-                100.0 * (lh - ln) / lh
+                "Table I: time reduction {} %   Table II: efficiency {} %",
+                pct(tn, th),
+                pct(ln, lh)
             ));
         }
     }

@@ -429,52 +429,86 @@ fn monte_carlo(
 ) -> Vec<RunRow> {
     let idx: Vec<usize> = (0..cfg.runs).collect();
     let rows = par_map(&idx, |&k| {
-        let (start, sensed) = perturbation(s, cfg, salt(name), k);
-        let mut out = Vec::with_capacity(methods.len());
-        for &method in methods {
-            let (mut ctrl, per_unit): (Box<dyn Controller>, f64) = match method {
-                McMethod::NeuroHjr | McMethod::NeuroHjrAlone => (
-                    Box::new(NeuroHjrController::new(
-                        w.clone(),
-                        NeuroHjrSettings {
-                            safety_check: method == McMethod::NeuroHjr,
-                            switch,
-                            ..NeuroHjrSettings::default()
-                        },
-                        Default::default(),
-                    )),
-                    cfg.calibration.nn_s_per_eval,
-                ),
-                _ => (
-                    Box::new(HjrController::new(
-                        HjrControllerSettings {
-                            method: cfg.hjr_method,
-                            ..Default::default()
-                        },
-                        Default::default(),
-                    )),
-                    cfg.calibration.grid_s_per_unit,
-                ),
-            };
-            let rc = RolloutConfig {
-                sensor_range: rho,
-                latency: latency(cfg.latency, per_unit),
-                ..Default::default()
-            };
-            let rec = rollout(s, start, Some(&sensed), ctrl.as_mut(), &rc);
-            out.push(RunRow {
-                scenario: name.to_string(),
-                method,
-                run: k,
-                sensor_radius: rho,
-                switch,
-                start,
-                metrics: rec.metrics,
-            });
-        }
-        out
+        monte_carlo_run(name, s, Some(w), cfg, rho, switch, methods, k)
     });
     rows.into_iter().flatten().collect()
+}
+
+/// Run `k` of the Monte Carlo on world `name`: the start and sensed obstacles perturbed as
+/// [`perturbation`] with the name's salt, then each of `methods` from there (the network's only
+/// when `w` is given). [`reproduce`] and the app's Monte Carlo panel both run this, so the
+/// panel's figures for a built-in equal `reproduce`'s under the same settings.
+#[allow(clippy::too_many_arguments)]
+pub fn monte_carlo_run(
+    name: &str,
+    s: &Scenario,
+    w: Option<&PinnWeights>,
+    cfg: &ReproduceConfig,
+    rho: f64,
+    switch: SwitchRule,
+    methods: &[McMethod],
+    k: usize,
+) -> Vec<RunRow> {
+    let (start, sensed) = perturbation(s, cfg, salt(name), k);
+    let mut out = Vec::with_capacity(methods.len());
+    for &method in methods {
+        let (mut ctrl, per_unit): (Box<dyn Controller>, f64) = match (method, w) {
+            (McMethod::NeuroHjr | McMethod::NeuroHjrAlone, Some(w)) => (
+                Box::new(NeuroHjrController::new(
+                    w.clone(),
+                    NeuroHjrSettings {
+                        safety_check: method == McMethod::NeuroHjr,
+                        switch,
+                        ..NeuroHjrSettings::default()
+                    },
+                    Default::default(),
+                )),
+                cfg.calibration.nn_s_per_eval,
+            ),
+            (McMethod::NeuroHjr | McMethod::NeuroHjrAlone, None) => continue,
+            (McMethod::Hjr, _) => (
+                Box::new(HjrController::new(
+                    HjrControllerSettings {
+                        method: cfg.hjr_method,
+                        ..Default::default()
+                    },
+                    Default::default(),
+                )),
+                cfg.calibration.grid_s_per_unit,
+            ),
+        };
+        let rc = RolloutConfig {
+            sensor_range: rho,
+            latency: latency(cfg.latency, per_unit),
+            ..Default::default()
+        };
+        let rec = rollout(s, start, Some(&sensed), ctrl.as_mut(), &rc);
+        out.push(RunRow {
+            scenario: name.to_string(),
+            method,
+            run: k,
+            sensor_radius: rho,
+            switch,
+            start,
+            metrics: rec.metrics,
+        });
+    }
+    out
+}
+
+/// The name a world goes by in the Monte Carlo (it salts the perturbations): a built-in's name
+/// when `s` is one, else `world-<content hash>`.
+pub fn world_name(s: &Scenario) -> String {
+    crate::scenario::BUILTIN_NAMES
+        .iter()
+        .find(|n| Scenario::builtin(n).is_ok_and(|b| b == *s))
+        .map_or_else(|| format!("world-{}", s.content_hash()), |n| n.to_string())
+}
+
+/// Tables I and II's reduction: (HJR − NeuroHJR) / HJR in percent; `None` without a positive
+/// HJR figure.
+pub fn reduction_pct(neurohjr: f64, hjr: f64) -> Option<f64> {
+    (hjr > 0.0).then(|| (hjr - neurohjr) / hjr * 100.0)
 }
 
 /// V_nn against V_true and the network's control against the grid-optimal control.

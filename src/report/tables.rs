@@ -102,7 +102,9 @@ fn pm(x: Option<(f64, f64)>, digits: usize) -> String {
 
 fn pct(a: Option<(f64, f64)>, b: Option<(f64, f64)>) -> String {
     match (a, b) {
-        (Some((nn, _)), Some((hj, _))) if hj > 0.0 => format!("{:.1}", (hj - nn) / hj * 100.0),
+        (Some((nn, _)), Some((hj, _))) => {
+            super::reduction_pct(nn, hj).map_or("–".into(), |p| format!("{p:.1}"))
+        }
         _ => "–".into(),
     }
 }

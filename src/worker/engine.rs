@@ -7,9 +7,9 @@ use super::protocol::{FromWorker, McRun, NetField, RunSettings, SweepRow, ToWork
 use crate::dynamics::BoxDynamics;
 use crate::hjr::{self, Grid, Method, SolveSettings};
 use crate::pinn::{NeuroHjrController, PinnWeights, TrainConfig, Trainer};
-use crate::report::{ReproduceConfig, perturbation};
+use crate::report::{LatencyMode, McMethod, ReproduceConfig, monte_carlo_run, world_name};
 use crate::sim::{
-    Controller, ControllerKind, HjrController, HjrControllerSettings, Latency, Metrics, Rollout,
+    Controller, ControllerKind, HjrController, HjrControllerSettings, Latency, Rollout,
     RolloutConfig, StraightController,
 };
 use std::collections::VecDeque;
@@ -637,28 +637,42 @@ impl Engine {
         });
     }
 
-    /// One Monte Carlo run (NeuroHJR and the grid HJR from the same perturbation).
+    /// One Monte Carlo run (NeuroHJR and the grid HJR from the same perturbation), through
+    /// `report`'s Monte Carlo, so that a built-in's figures equal `reproduce`'s under the same
+    /// settings.
     fn monte_carlo_run(&mut self) {
         let (Some(mc), Some(world)) = (self.mc.as_ref(), self.world.as_ref()) else {
             self.mc = None;
             return;
         };
-        let s = world.scenario.clone();
         let k = mc.done;
-        let rc = ReproduceConfig::default();
-        let salt = u64::from_str_radix(&s.content_hash(), 16).unwrap_or(0);
-        let (start, sensed) = perturbation(&s, &rc, salt, k);
-        let cfg = self.rollout_config(self.runs.sensor_range);
-        let run = |c: Option<Box<dyn Controller>>| -> Option<Metrics> {
-            c.map(|mut c| {
-                let mut r = Rollout::new(&s, start, Some(&sensed), c.as_mut(), &cfg);
-                while !r.advance(c.as_mut(), usize::MAX) {}
-                r.finish().metrics
-            })
+        let cfg = ReproduceConfig {
+            hjr_method: self.runs.hjr_method,
+            latency: if self.runs.latency_measured {
+                LatencyMode::Measured
+            } else {
+                LatencyMode::None
+            },
+            ..ReproduceConfig::default()
         };
-        let neurohjr = run(self.controller(ControllerKind::NeuroHjr));
-        let Some(hjr) = run(self.controller(ControllerKind::Hjr)) else {
+        let rows = monte_carlo_run(
+            &world_name(&world.scenario),
+            &world.scenario,
+            self.weights.as_ref(),
+            &cfg,
+            self.runs.sensor_range,
+            self.runs.switch,
+            &[McMethod::NeuroHjr, McMethod::Hjr],
+            k,
+        );
+        let pick = |m: McMethod| rows.iter().find(|r| r.method == m);
+        let Some(hjr) = pick(McMethod::Hjr) else {
             return;
+        };
+        let run = McRun {
+            start: hjr.start,
+            neurohjr: pick(McMethod::NeuroHjr).map(|r| r.metrics.clone()),
+            hjr: hjr.metrics.clone(),
         };
         let version = world.version;
         if let Some(mc) = self.mc.as_mut() {
@@ -666,11 +680,7 @@ impl Engine {
             self.out.push(FromWorker::MonteCarlo {
                 world: version,
                 runs: mc.runs,
-                results: vec![McRun {
-                    start,
-                    neurohjr,
-                    hjr,
-                }],
+                results: vec![run],
                 seconds: mc.started.elapsed().as_secs_f64(),
             });
             if mc.done >= mc.runs {

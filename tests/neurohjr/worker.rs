@@ -368,3 +368,50 @@ fn a_panic_in_the_thread_worker_is_reported_and_a_new_one_works() {
     }
     assert!(got);
 }
+
+#[test]
+fn the_monte_carlo_panel_runs_report_s_monte_carlo() {
+    // The worker's Monte Carlo on a built-in makes the same runs as `report::monte_carlo_run`
+    // with the built-in's name (the perturbation's salt), as `reproduce` does.
+    use neurohjr::report::{McMethod, ReproduceConfig, monte_carlo_run, world_name};
+    let s = Scenario::builtin("scenario-3").unwrap();
+    assert_eq!(world_name(&s), "scenario-3");
+    let mut e = Engine::new();
+    e.handle(world(1, &s));
+    e.handle(ToWorker::Runs(Box::new(RunSettings {
+        live: false,
+        ..RunSettings::default()
+    })));
+    e.handle(ToWorker::MonteCarlo { runs: 2 });
+    let out = drain(&mut e, Duration::from_secs(120));
+    let got: Vec<McRun> = out
+        .into_iter()
+        .flat_map(|m| match m {
+            FromWorker::MonteCarlo { results, .. } => results,
+            _ => Vec::new(),
+        })
+        .collect();
+    assert_eq!(got.len(), 2);
+    let cfg = ReproduceConfig {
+        hjr_method: RunSettings::default().hjr_method,
+        latency: neurohjr::report::LatencyMode::None,
+        ..ReproduceConfig::default()
+    };
+    for (k, run) in got.iter().enumerate() {
+        let rows = monte_carlo_run(
+            "scenario-3",
+            &s,
+            None,
+            &cfg,
+            5.0,
+            Default::default(),
+            &[McMethod::NeuroHjr, McMethod::Hjr],
+            k,
+        );
+        assert_eq!(rows.len(), 1, "no network: the grid HJR only");
+        assert_eq!(rows[0].start, run.start);
+        assert_eq!(rows[0].metrics.path_length_m, run.hjr.path_length_m);
+        assert_eq!(rows[0].metrics.time_s, run.hjr.time_s);
+        assert!(run.neurohjr.is_none());
+    }
+}

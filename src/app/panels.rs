@@ -70,13 +70,20 @@ pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 }
             }
         });
-        if let Some(m) = &app.message {
-            let color = if m.error {
-                Color32::from_rgb(230, 80, 60)
-            } else {
-                ui.visuals().text_color()
-            };
-            ui.label(RichText::new(&m.text).color(color));
+        // The status line always takes its row, so that the world view does not move when a
+        // message comes or goes (under the pointer, in the middle of a drag).
+        match &app.message {
+            Some(m) => {
+                let color = if m.error {
+                    Color32::from_rgb(230, 80, 60)
+                } else {
+                    ui.visuals().text_color()
+                };
+                ui.add(egui::Label::new(RichText::new(&m.text).color(color)).truncate());
+            }
+            None => {
+                ui.label(" ");
+            }
         }
     });
 }

@@ -199,13 +199,15 @@ pub fn tables(r: &Report) -> Tables {
     }
     let abl = &r.config.ablation_scenario;
     let mut rows = Vec::new();
-    let mut names: Vec<&str> = Vec::new();
+    // Table III covers every world of the runs (the built-ins and any random ones); the other
+    // tables the built-ins only.
+    let mut worlds: Vec<&str> = Vec::new();
     for x in &r.runs {
-        if !names.contains(&x.scenario.as_str()) {
-            names.push(&x.scenario);
+        if !worlds.contains(&x.scenario.as_str()) {
+            worlds.push(&x.scenario);
         }
     }
-    for &scen in &names {
+    for &scen in &worlds {
         for rule in SwitchRule::ALL {
             for rho in &r.config.ablation_radii {
                 let nn = select_rule(r, scen, McMethod::NeuroHjr, *rho, rule);

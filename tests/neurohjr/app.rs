@@ -210,16 +210,17 @@ fn an_edit_retrains_from_the_weights_and_the_route_follows() {
         .any(|(k, _)| *k == ControllerKind::NeuroHjr)));
 
     // Drag obstacle 0 by 4 m: training resumes by itself for the retrain budget, and the
-    // routes come back for the edited world.
-    let from = h.screen([20.0, 20.0]);
-    let to = h.screen([24.0, 20.0]);
-    h.frame(vec![egui::Event::PointerMoved(from)]);
-    h.button(from, true, egui::PointerButton::Primary);
-    h.frame(vec![egui::Event::PointerMoved(to)]);
-    h.button(to, false, egui::PointerButton::Primary);
+    // routes come back for the edited world. Screen positions are taken afresh for every
+    // event: a status line appearing or expiring moves the world view between frames.
+    h.frame(vec![]);
+    h.frame(vec![egui::Event::PointerMoved(h.screen([20.0, 20.0]))]);
+    h.button(h.screen([20.0, 20.0]), true, egui::PointerButton::Primary);
+    h.frame(vec![egui::Event::PointerMoved(h.screen([24.0, 20.0]))]);
+    h.button(h.screen([24.0, 20.0]), false, egui::PointerButton::Primary);
+    // The release frame committed the edit: the old world's runs are gone at once.
+    assert!(h.app.runs().is_empty(), "the old world's runs are gone");
     h.frame(vec![]);
     assert!((h.app.state().scenario.obstacles[0][0] - 24.0).abs() < 0.3);
-    assert!(h.app.runs().is_empty(), "the old world's runs are gone");
     assert!(frames_until(&mut h, 2000, |a| !a.is_training() && a.epoch() == 35));
     assert!(frames_until(&mut h, 500, |a| {
         let kinds: Vec<_> = a.runs().iter().map(|(k, _)| *k).collect();
@@ -228,12 +229,10 @@ fn an_edit_retrains_from_the_weights_and_the_route_follows() {
 
     // With live retraining off, an edit trains nothing.
     h.app.set_live_retrain(false);
-    let from = h.screen([30.0, 31.0]);
-    let to = h.screen([30.0, 27.0]);
-    h.frame(vec![egui::Event::PointerMoved(from)]);
-    h.button(from, true, egui::PointerButton::Primary);
-    h.frame(vec![egui::Event::PointerMoved(to)]);
-    h.button(to, false, egui::PointerButton::Primary);
+    h.frame(vec![egui::Event::PointerMoved(h.screen([30.0, 31.0]))]);
+    h.button(h.screen([30.0, 31.0]), true, egui::PointerButton::Primary);
+    h.frame(vec![egui::Event::PointerMoved(h.screen([30.0, 27.0]))]);
+    h.button(h.screen([30.0, 27.0]), false, egui::PointerButton::Primary);
     for _ in 0..20 {
         h.frame(vec![]);
     }

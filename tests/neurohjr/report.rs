@@ -332,7 +332,19 @@ fn table_three_covers_random_worlds_and_both_switching_rules() {
     let random: Vec<_> = r.runs.iter().filter(|x| x.scenario == "random-5").collect();
     // 2 radii × (NeuroHJR verge, HJR, NeuroHJR sense), one run each.
     assert_eq!(random.len(), 2 * 3);
-    let t3 = tables(&r)
+    let all = tables(&r);
+    let safety = all
+        .iter()
+        .find(|t| t.name == "safety")
+        .expect("safety table");
+    assert!(
+        safety
+            .rows
+            .iter()
+            .all(|row| row[0].starts_with("scenario-")),
+        "the random world is in Table III only"
+    );
+    let t3 = all
         .into_iter()
         .find(|t| t.name == "table3")
         .expect("table 3");

@@ -240,20 +240,41 @@ pub fn write_all(
         {
             let area = BitMapBackend::new(&file, (720, 720)).into_drawing_area();
             area.fill(&WHITE).map_err(e)?;
-            let mut chart = world(&area, s, &format!("{ablation}: NeuroHJR by sensor radius"))?;
+            let mut chart = world(
+                &area,
+                s,
+                &format!("{ablation}: NeuroHJR by sensor radius and switching rule"),
+            )?;
             obstacles(&mut chart, s)?;
             let colors = [
                 RGBColor(220, 40, 40),
                 RGBColor(20, 80, 220),
                 RGBColor(20, 150, 60),
             ];
-            for (rho, c) in radii.iter().zip(colors.iter().cycle()) {
-                let cfg = RolloutConfig {
-                    sensor_range: *rho,
-                    ..Default::default()
-                };
-                let rec = rollout(s, s.start, None, &mut neuro(w), &cfg);
-                path(&mut chart, &rec.trace, *c, &format!("ρ = {rho} m"))?;
+            // `verge` does not depend on ρ where every disc in the way is sensed before the
+            // switch; `sense` starts the avoidance when the sensor sees the disc.
+            for rule in crate::pinn::SwitchRule::ALL {
+                for (rho, c) in radii.iter().zip(colors.iter().cycle()) {
+                    let cfg = RolloutConfig {
+                        sensor_range: *rho,
+                        ..Default::default()
+                    };
+                    let mut ctrl = neuro(w);
+                    ctrl.settings.switch = rule;
+                    let rec = rollout(s, s.start, None, &mut ctrl, &cfg);
+                    // `verge` in a pale shade of the same colour (blended with white).
+                    let pale = |v: u8| 255 - ((255 - u16::from(v)) * 2 / 5) as u8;
+                    let c = match rule {
+                        crate::pinn::SwitchRule::Verge => RGBColor(pale(c.0), pale(c.1), pale(c.2)),
+                        crate::pinn::SwitchRule::Sense => *c,
+                    };
+                    path(
+                        &mut chart,
+                        &rec.trace,
+                        c,
+                        &format!("{}, ρ = {rho} m", rule.name()),
+                    )?;
+                }
             }
             legend(&mut chart)?;
             area.present().map_err(e)?;

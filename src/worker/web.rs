@@ -1,12 +1,14 @@
 //! The compute worker's side in the browser: the engine inside a dedicated Web Worker, JSON text
-//! messages both ways, work in slices between them (a zero-delay timeout), and a panic reported
-//! to the page before the module traps.
+//! messages both ways, work in slices between them, and a panic reported to the page before the
+//! module traps. The next slice is scheduled by a message to itself through a `MessageChannel`:
+//! it runs after the messages already queued (so a new world or a pause arrives between slices)
+//! and, unlike a zero-delay timeout, is not clamped to 4 ms once nested.
 
 use super::{Engine, FromWorker, ToWorker};
 use std::cell::RefCell;
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
-use web_sys::{DedicatedWorkerGlobalScope, MessageEvent};
+use web_sys::{DedicatedWorkerGlobalScope, MessageChannel, MessageEvent};
 
 /// Milliseconds of work between looks at the message queue.
 const SLICE_MS: f64 = 40.0;
@@ -15,6 +17,7 @@ thread_local! {
     static ENGINE: RefCell<Engine> = RefCell::new(Engine::new());
     static SCHEDULED: RefCell<bool> = const { RefCell::new(false) };
     static TICK: RefCell<Option<Closure<dyn FnMut()>>> = const { RefCell::new(None) };
+    static CHANNEL: RefCell<Option<MessageChannel>> = const { RefCell::new(None) };
 }
 
 fn scope() -> DedicatedWorkerGlobalScope {
@@ -45,14 +48,22 @@ fn schedule() {
     if SCHEDULED.with(|s| std::mem::replace(&mut *s.borrow_mut(), true)) {
         return;
     }
-    TICK.with(|t| {
-        if let Some(cb) = t.borrow().as_ref() {
-            let _ = scope().set_timeout_with_callback_and_timeout_and_arguments_0(
-                cb.as_ref().unchecked_ref(),
-                0,
-            );
-        }
+    let posted = CHANNEL.with(|c| {
+        c.borrow()
+            .as_ref()
+            .is_some_and(|ch| ch.port2().post_message(&JsValue::NULL).is_ok())
     });
+    if !posted {
+        // No channel (it could not be made): a zero-delay timeout instead.
+        TICK.with(|t| {
+            if let Some(cb) = t.borrow().as_ref() {
+                let _ = scope().set_timeout_with_callback_and_timeout_and_arguments_0(
+                    cb.as_ref().unchecked_ref(),
+                    0,
+                );
+            }
+        });
+    }
 }
 
 /// The worker's entry point: installs the message handler and says it is ready.
@@ -64,6 +75,14 @@ pub fn start() {
         });
     }));
     TICK.with(|t| *t.borrow_mut() = Some(Closure::new(tick)));
+    if let Ok(ch) = MessageChannel::new() {
+        TICK.with(|t| {
+            if let Some(cb) = t.borrow().as_ref() {
+                ch.port1().set_onmessage(Some(cb.as_ref().unchecked_ref()));
+            }
+        });
+        CHANNEL.with(|c| *c.borrow_mut() = Some(ch));
+    }
     let onmessage = Closure::<dyn FnMut(MessageEvent)>::new(|ev: MessageEvent| {
         let Some(text) = ev.data().as_string() else {
             post(&FromWorker::Error {

@@ -17,6 +17,9 @@ use web_time::Instant;
 
 /// Seconds between weight snapshots while training (the UI's heatmap and live runs follow them).
 pub const SNAPSHOT_EVERY_S: f64 = 0.5;
+/// Seconds between heatmap fields while training (the snapshots between carry the weights only,
+/// with an empty field: the field is a forward pass over every node).
+pub const FIELD_EVERY_S: f64 = 1.0;
 /// Heatmap nodes per axis in a snapshot while training.
 pub const FIELD_TRAINING: usize = 64;
 /// Heatmap nodes per axis when training stops.
@@ -75,6 +78,7 @@ pub struct Engine {
     /// Entries of the trainer's loss history already reported.
     losses_sent: usize,
     last_snapshot: Option<Instant>,
+    last_field: Option<Instant>,
     /// (time, epoch) samples of the last few seconds, for the rate.
     rate: VecDeque<(Instant, usize)>,
     step_ms: f64,
@@ -106,6 +110,7 @@ impl Engine {
             out: Vec::new(),
             losses_sent: 0,
             last_snapshot: None,
+            last_field: None,
             rate: VecDeque::new(),
             step_ms: 0.0,
             nan_restored: false,
@@ -576,9 +581,11 @@ impl Engine {
         self.queue_live_neurohjr();
     }
 
-    /// Sends the current weights and their field at `n` nodes per axis.
+    /// Sends the current weights and their field at `n` nodes per axis (while training, only
+    /// every [`FIELD_EVERY_S`]; an empty field means "unchanged").
     fn snapshot(&mut self, n: usize) {
-        self.last_snapshot = Some(Instant::now());
+        let now = Instant::now();
+        self.last_snapshot = Some(now);
         if let Some(t) = &self.trainer
             && t.epoch > 0
         {
@@ -593,16 +600,30 @@ impl Engine {
         let (Some(w), Some(world)) = (self.weights.as_ref(), self.world.as_ref()) else {
             return;
         };
-        let grid = Grid::new(world.scenario.world, n);
-        let (v, u) = w.field(&grid);
-        self.out.push(FromWorker::Snapshot {
-            world: world.version,
-            weights: Box::new(w.clone()),
-            field: NetField {
+        let due = !self.training
+            || self
+                .last_field
+                .is_none_or(|t| now.duration_since(t).as_secs_f64() >= FIELD_EVERY_S);
+        let field = if due {
+            self.last_field = Some(now);
+            let grid = Grid::new(world.scenario.world, n);
+            let (v, u) = w.field(&grid);
+            NetField {
                 n: grid.nx,
                 v: v.into_iter().map(|x| x as f32).collect(),
                 u: u.into_iter().map(|p| [p[0] as f32, p[1] as f32]).collect(),
-            },
+            }
+        } else {
+            NetField {
+                n: 0,
+                v: Vec::new(),
+                u: Vec::new(),
+            }
+        };
+        self.out.push(FromWorker::Snapshot {
+            world: world.version,
+            weights: Box::new(w.clone()),
+            field,
         });
     }
 

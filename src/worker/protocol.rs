@@ -127,7 +127,8 @@ pub enum ToWorker {
     Panic,
 }
 
-/// The network's value and control at the nodes of an n × n grid over the world.
+/// The network's value and control at the nodes of an n × n grid over the world (`n` = 0: no
+/// new field, the last one stands).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NetField {
     /// Nodes per axis.

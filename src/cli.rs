@@ -106,38 +106,7 @@ enum Command {
     },
     /// Reproduce the paper's evaluation: Monte Carlo, Tables I–III, safety, accuracy,
     /// verification. Writes Markdown and CSV into --out and prints the Markdown.
-    Reproduce {
-        /// Monte Carlo runs per scenario and method.
-        #[arg(long)]
-        runs: Option<usize>,
-        /// Latency model: none | measured | modeled.
-        #[arg(long, default_value = "modeled")]
-        latency: LatencyMode,
-        /// Output folder.
-        #[arg(long, default_value = "out/reproduce")]
-        out: PathBuf,
-        /// 5 runs, the interactive preset, 200 verification rollouts.
-        #[arg(long)]
-        quick: bool,
-        /// Verification rollouts per scenario.
-        #[arg(long)]
-        verify: Option<usize>,
-        /// Training preset (default: paper, or interactive with --quick).
-        #[arg(long)]
-        preset: Option<Preset>,
-        /// Constants of the modelled latency: a file holding the line of `neurohjr bench --only
-        /// latency_calibration` (default: the constants calibrated on the development machine).
-        #[arg(long)]
-        calibration: Option<PathBuf>,
-        /// NeuroHJR's switching rule in Tables I, II, safety and verification: verge | sense
-        /// (Table III shows both).
-        #[arg(long, default_value = "verge")]
-        switch: SwitchRule,
-        /// Seeds of random worlds (10 obstacles, the built-ins' corridor) that Table III also
-        /// covers, each with its own network, e.g. `101,102,103`.
-        #[arg(long, value_delimiter = ',')]
-        ablation_random: Vec<u64>,
-    },
+    Reproduce(ReproduceArgs),
     /// Write a built-in or random scenario as JSON.
     Scenario {
         /// Built-in name: scenario-1 | scenario-2 | scenario-3.
@@ -165,6 +134,41 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// The options of `reproduce`.
+#[derive(clap::Args, Debug)]
+struct ReproduceArgs {
+    /// Monte Carlo runs per scenario and method.
+    #[arg(long)]
+    runs: Option<usize>,
+    /// Latency model: none | measured | modeled.
+    #[arg(long, default_value = "modeled")]
+    latency: LatencyMode,
+    /// Output folder.
+    #[arg(long, default_value = "out/reproduce")]
+    out: PathBuf,
+    /// 5 runs, the interactive preset, 200 verification rollouts.
+    #[arg(long)]
+    quick: bool,
+    /// Verification rollouts per scenario.
+    #[arg(long)]
+    verify: Option<usize>,
+    /// Training preset (default: paper, or interactive with --quick).
+    #[arg(long)]
+    preset: Option<Preset>,
+    /// Constants of the modelled latency: a file holding the line of `neurohjr bench --only
+    /// latency_calibration` (default: the constants calibrated on the development machine).
+    #[arg(long)]
+    calibration: Option<PathBuf>,
+    /// NeuroHJR's switching rule in Tables I, II, safety and verification: verge | sense
+    /// (Table III shows both).
+    #[arg(long, default_value = "verge")]
+    switch: SwitchRule,
+    /// Seeds of random worlds (10 obstacles, the built-ins' corridor) that Table III also
+    /// covers, each with its own network, e.g. `101,102,103`.
+    #[arg(long, value_delimiter = ',')]
+    ablation_random: Vec<u64>,
 }
 
 /// Runs the CLI and returns the process exit code.
@@ -243,18 +247,18 @@ fn train_with_progress(s: &Scenario, cfg: TrainConfig) -> Result<PinnWeights, St
 }
 
 /// The `reproduce` command: trains (or loads cached) networks, runs everything, writes tables.
-#[allow(clippy::too_many_arguments)]
-fn reproduce_cmd(
-    runs: Option<usize>,
-    latency: LatencyMode,
-    out: PathBuf,
-    quick: bool,
-    verify: Option<usize>,
-    preset: Option<Preset>,
-    calibration: Option<PathBuf>,
-    switch: SwitchRule,
-    ablation_random: Vec<u64>,
-) -> Result<(), String> {
+fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
+    let ReproduceArgs {
+        runs,
+        latency,
+        out,
+        quick,
+        verify,
+        preset,
+        calibration,
+        switch,
+        ablation_random,
+    } = args;
     let mut cfg = if quick {
         ReproduceConfig::quick()
     } else {
@@ -575,27 +579,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                 .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
             Ok(())
         }
-        Command::Reproduce {
-            runs,
-            latency,
-            out,
-            quick,
-            verify,
-            preset,
-            calibration,
-            switch,
-            ablation_random,
-        } => reproduce_cmd(
-            runs,
-            latency,
-            out,
-            quick,
-            verify,
-            preset,
-            calibration,
-            switch,
-            ablation_random,
-        ),
+        Command::Reproduce(args) => reproduce_cmd(args),
         Command::Scenario {
             builtin,
             random,

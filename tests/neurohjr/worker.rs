@@ -31,6 +31,17 @@ fn world(version: u64, s: &Scenario) -> ToWorker {
     }
 }
 
+/// An engine on world 1 = `s` whose runs are made only when asked for.
+fn engine_without_live_runs(s: &Scenario) -> Engine {
+    let mut e = Engine::new();
+    e.handle(world(1, s));
+    e.handle(ToWorker::Runs(Box::new(RunSettings {
+        live: false,
+        ..RunSettings::default()
+    })));
+    e
+}
+
 /// Works until the engine is idle (or `limit` passes), collecting what it says.
 fn drain(e: &mut Engine, limit: Duration) -> Vec<FromWorker> {
     let t0 = Instant::now();
@@ -266,12 +277,7 @@ fn an_edit_supersedes_the_runs_of_the_old_world() {
 #[test]
 fn a_cancelled_monte_carlo_stops() {
     let s = Scenario::builtin("scenario-1").unwrap();
-    let mut e = Engine::new();
-    e.handle(world(1, &s));
-    e.handle(ToWorker::Runs(Box::new(RunSettings {
-        live: false,
-        ..RunSettings::default()
-    })));
+    let mut e = engine_without_live_runs(&s);
     e.handle(ToWorker::MonteCarlo { runs: 200 });
     let mut got = 0;
     for _ in 0..3 {
@@ -292,12 +298,7 @@ fn a_cancelled_monte_carlo_stops() {
 #[test]
 fn the_grid_layer_follows_the_edits() {
     let s = Scenario::builtin("scenario-1").unwrap();
-    let mut e = Engine::new();
-    e.handle(world(1, &s));
-    e.handle(ToWorker::Runs(Box::new(RunSettings {
-        live: false,
-        ..RunSettings::default()
-    })));
+    let mut e = engine_without_live_runs(&s);
     e.handle(ToWorker::GridT { nodes: 46 });
     let out = drain(&mut e, Duration::from_secs(60));
     let t1 = out.iter().find_map(|m| match m {
@@ -376,12 +377,7 @@ fn the_monte_carlo_panel_runs_report_s_monte_carlo() {
     use neurohjr::report::{McMethod, ReproduceConfig, monte_carlo_run, world_name};
     let s = Scenario::builtin("scenario-3").unwrap();
     assert_eq!(world_name(&s), "scenario-3");
-    let mut e = Engine::new();
-    e.handle(world(1, &s));
-    e.handle(ToWorker::Runs(Box::new(RunSettings {
-        live: false,
-        ..RunSettings::default()
-    })));
+    let mut e = engine_without_live_runs(&s);
     e.handle(ToWorker::MonteCarlo { runs: 2 });
     let out = drain(&mut e, Duration::from_secs(120));
     let got: Vec<McRun> = out

@@ -140,11 +140,7 @@ impl NeuroHjrController {
     /// command is replaced by the tangent of the learned level set (u ⟂ ∇V, the condition L_PDE
     /// trains the control head towards), at the command's speed and always the same way round for
     /// the whole avoidance: the way that pointed to the goal at the first contact. Below half the
-    /// band it is also pushed out along ∇V.
-    ///
-    /// Measured alternative (not kept, `docs/method.md`): removing only the command's component
-    /// into lower V lets the vehicle converge on the point where the control head's tangential
-    /// part changes sign, and it stalls there.
+    /// band it is also pushed out along ∇V (why a tangent and not a projection: `docs/method.md`).
     fn filter(
         &mut self,
         u: [f64; 2],

@@ -73,6 +73,12 @@ pub enum PinnError {
 }
 
 impl ModelConfig {
+    /// The input normalisation's scale: x̂ = s ⊙ x − 1 with s = (2/W, 2/H), so that the world
+    /// maps onto [−1, 1]².
+    pub fn input_scale(&self) -> [f32; 2] {
+        [(2.0 / self.world[0]) as f32, (2.0 / self.world[1]) as f32]
+    }
+
     /// Checks the configuration.
     pub fn validate(&self) -> Result<(), PinnError> {
         if !(1..=1024).contains(&self.hidden) {

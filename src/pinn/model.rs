@@ -84,7 +84,7 @@ impl PinnModel {
             hidden,
             control,
             value,
-            scale: [(2.0 / cfg.world[0]) as f32, (2.0 / cfg.world[1]) as f32],
+            scale: cfg.input_scale(),
             u_max: cfg.u_max as f32,
         }
     }

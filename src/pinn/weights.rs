@@ -112,10 +112,7 @@ impl PinnWeights {
             hidden: self.hidden.iter().map(|l| l.to_dense(device)).collect(),
             control: self.control.to_dense(device),
             value: self.value.to_dense(device),
-            scale: [
-                (2.0 / self.config.world[0]) as f32,
-                (2.0 / self.config.world[1]) as f32,
-            ],
+            scale: self.config.input_scale(),
             u_max: self.config.u_max as f32,
         }
     }
@@ -201,8 +198,7 @@ impl PinnWeights {
     }
 
     fn eval_inner(&self, p: Point, grad: bool) -> (Point, f64, Point) {
-        let sx = (2.0 / self.config.world[0]) as f32;
-        let sy = (2.0 / self.config.world[1]) as f32;
+        let [sx, sy] = self.config.input_scale();
         let mut h = vec![p[0] as f32 * sx - 1.0, p[1] as f32 * sy - 1.0];
         let mut tx = vec![sx, 0.0];
         let mut ty = vec![0.0, sy];

@@ -214,21 +214,29 @@ pub fn write_all(
                         Rectangle::new([(x0, y0), (x0 + h[0], y0 + h[1])], c.filled())
                     }))
                     .map_err(e)?;
-                // The zero level set: cells whose value changes sign against a neighbour.
-                let at = |i: usize, j: usize| cells[j * n + i].2;
-                let mut zero = Vec::new();
-                for j in 0..n - 1 {
-                    for i in 0..n - 1 {
-                        let v = at(i, j);
-                        if (v >= 0.0) != (at(i + 1, j) >= 0.0)
-                            || (v >= 0.0) != (at(i, j + 1) >= 0.0)
-                        {
-                            zero.push(((i as f64 + 1.0) * h[0], (j as f64 + 1.0) * h[1]));
+                // The zero level set, by the same marching squares as the app's contour.
+                let grid = crate::hjr::Grid::new(s.world, n + 1);
+                let values = (0..grid.ny)
+                    .flat_map(|j| (0..grid.nx).map(move |i| (i, j)))
+                    .map(|(i, j)| {
+                        let p = grid.node(i, j);
+                        if k == 0 {
+                            w.eval(p).1
+                        } else {
+                            crate::pinn::v_true(p, s, clip)
                         }
-                    }
+                    })
+                    .collect();
+                let zero = crate::hjr::ValueGrid {
+                    grid,
+                    values,
+                    work: 0,
                 }
+                .contour(0.0);
                 chart
-                    .draw_series(zero.into_iter().map(|p| Circle::new(p, 1, BLACK.filled())))
+                    .draw_series(zero.into_iter().map(|[a, b]| {
+                        PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], BLACK.stroke_width(2))
+                    }))
                     .map_err(e)?;
             }
             area.present().map_err(e)?;

@@ -26,6 +26,9 @@ pub struct Fields {
     net_version: u64,
     /// (scenario version, n) V_true was computed for.
     true_key: (u64, usize),
+    /// (V_nn version, scenario version) the contour was traced for (an empty contour is a
+    /// result too: a network that is positive everywhere).
+    contour_key: Option<(u64, u64)>,
     texture: Option<egui::TextureHandle>,
     texture_key: Option<(Layer, u64, u64, usize)>,
     /// Colour range of the current texture.
@@ -45,7 +48,6 @@ impl Fields {
                 .map(|u| [f64::from(u[0]), f64::from(u[1])])
                 .collect();
         self.net_version = version;
-        self.net_changed();
     }
 
     /// The worker's T layer for world `version`.
@@ -83,9 +85,11 @@ impl Fields {
             }
             self.v_true = vt;
             self.true_key = (version, n);
-            self.contour.clear();
         }
-        if !self.v_net.is_empty() && self.contour.is_empty() {
+        if self.v_net.is_empty() {
+            self.contour.clear();
+        } else if self.contour_key != Some((self.net_version, version)) {
+            self.contour_key = Some((self.net_version, version));
             let vg = ValueGrid {
                 grid: Grid::new(s.world, n),
                 values: std::mem::take(&mut self.v_net),
@@ -94,11 +98,6 @@ impl Fields {
             self.contour = vg.contour(0.0);
             self.v_net = vg.values;
         }
-    }
-
-    /// Drops the contour so that it is recomputed (new V_nn).
-    fn net_changed(&mut self) {
-        self.contour.clear();
     }
 }
 

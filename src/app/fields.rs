@@ -50,6 +50,14 @@ impl Fields {
         self.net_version = version;
     }
 
+    /// Forgets V_nn and u_nn (the network was reset).
+    pub fn clear_net(&mut self) {
+        self.v_net.clear();
+        self.u_net.clear();
+        self.contour.clear();
+        self.net_version += 1;
+    }
+
     /// The worker's T layer for world `version`.
     pub fn set_grid_t(&mut self, version: u64, s: &Scenario, n: usize, values: &[Option<f32>]) {
         if n < 2 || values.len() != n * n {

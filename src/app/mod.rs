@@ -393,6 +393,11 @@ impl NeuroHjrApp {
         self.train.epoch
     }
 
+    /// Whether a V_nn field is shown (the heatmap and contour of a network).
+    pub fn has_network_field(&self) -> bool {
+        !self.fields.v_net.is_empty()
+    }
+
     /// The newest weights, if any.
     pub fn weights(&self) -> Option<&PinnWeights> {
         self.train.weights.as_ref()
@@ -546,9 +551,12 @@ impl NeuroHjrApp {
         self.worker.send(ToWorker::Step { n: 1 });
     }
 
-    fn reset_training(&mut self) {
+    /// Back to seeded initial weights (the Reset button): the network, its field and its route
+    /// are forgotten.
+    pub fn reset_training(&mut self) {
         self.worker.send(ToWorker::Reset);
         self.train.clear();
+        self.fields.clear_net();
         self.runs.forget(ControllerKind::NeuroHjr);
         self.info("training reset to seeded initial weights");
     }

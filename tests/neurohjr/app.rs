@@ -238,6 +238,19 @@ fn an_edit_retrains_from_the_weights_and_the_route_follows() {
     }
     assert!(!h.app.is_training());
     assert_eq!(h.app.epoch(), 35);
+
+    // Reset forgets the network: no weights, no NeuroHJR route, no V_nn heatmap.
+    h.app.reset_training();
+    h.frame(vec![]);
+    assert!(h.app.weights().is_none());
+    assert!(!h.app.has_network_field());
+    assert!(
+        !h.app
+            .runs()
+            .iter()
+            .any(|(k, _)| *k == ControllerKind::NeuroHjr)
+    );
+    assert!(frames_until(&mut h, 500, |a| a.epoch() == 0));
 }
 
 #[test]

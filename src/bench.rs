@@ -10,6 +10,8 @@ pub struct Bench {
     pub name: String,
     /// Timed runs after one warm-up.
     pub runs: usize,
+    /// Whether to run the work once untimed first. True but for long, self-contained work.
+    pub warmup: bool,
     /// The work to time.
     pub work: Box<dyn FnMut()>,
 }
@@ -27,7 +29,9 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Times `b`: one warm-up, then `b.runs` runs; returns the JSON line.
 pub fn time_bench(b: &mut Bench) -> String {
-    (b.work)();
+    if b.warmup {
+        (b.work)();
+    }
     let mut ms: Vec<f64> = (0..b.runs.max(1))
         .map(|_| {
             let c = Instant::now();
@@ -60,6 +64,7 @@ pub fn grid_benches() -> Vec<Bench> {
         out.push(Bench {
             name: format!("solve_{}_{nodes}", method.name()),
             runs,
+            warmup: true,
             work: Box::new(move || {
                 let v = hjr::solve(&s, &settings);
                 std::hint::black_box(v.ok());
@@ -118,6 +123,9 @@ pub fn run(only: Option<&str>, emit: &mut dyn FnMut(String)) -> Result<(), Unkno
     if only.is_none_or(|o| !o.starts_with("solve_") && o != LATENCY_CALIBRATION) {
         all.extend(pinn_benches());
     }
+    if only.is_none_or(|o| o.starts_with("reach_")) {
+        all.extend(reach_benches());
+    }
     let mut any = false;
     if only.is_none_or(|o| o == LATENCY_CALIBRATION) {
         any = true;
@@ -167,6 +175,7 @@ pub fn pinn_benches() -> Vec<Bench> {
         Bench {
             name: "pinn_epoch_13000".into(),
             runs: 5,
+            warmup: true,
             work: Box::new(move || {
                 std::hint::black_box(trainer.step(1));
             }),
@@ -174,6 +183,7 @@ pub fn pinn_benches() -> Vec<Bench> {
         Bench {
             name: "policy_query".into(),
             runs: 2001,
+            warmup: true,
             work: Box::new(move || {
                 std::hint::black_box(w2.eval([12.3, 17.8]));
             }),
@@ -181,10 +191,54 @@ pub fn pinn_benches() -> Vec<Bench> {
         Bench {
             name: "value_grid_128".into(),
             runs: 9,
+            warmup: true,
             work: Box::new(move || {
                 let p = Tensor::<2>::from_data(TensorData::new(grid.clone(), [n * n, 2]), &device);
                 let f = model.forward(p, false);
                 std::hint::black_box(f.v.into_data());
+            }),
+        },
+    ]
+}
+
+/// NeuroHJR-T's benchmarks on scenario-1 with the `reach` preset: one Adam step (a mini-batch of
+/// 1024, no tangents), one refresh of the Bellman targets (every point's candidate moves on a
+/// frozen copy) and a whole training (`reach_train`, one untimed-warm-up-free run).
+pub fn reach_benches() -> Vec<Bench> {
+    use crate::pinn::{Preset, TrainConfig, Trainer};
+    let s = Scenario::builtin("scenario-1").unwrap_or_default();
+    let cfg = TrainConfig::preset(Preset::Reach);
+    let (Ok(mut stepper), Ok(mut refresher)) =
+        (Trainer::new(&s, cfg, None), Trainer::new(&s, cfg, None))
+    else {
+        return Vec::new();
+    };
+    // Past the first refresh, so that the step bench times steps only.
+    stepper.step(1);
+    refresher.step(1);
+    vec![
+        Bench {
+            name: "reach_step_1024".into(),
+            runs: 21,
+            warmup: true,
+            work: Box::new(move || {
+                std::hint::black_box(stepper.step(1));
+            }),
+        },
+        Bench {
+            name: format!("reach_refresh_{}", refresher.points()),
+            runs: 5,
+            warmup: true,
+            work: Box::new(move || refresher.refresh_now()),
+        },
+        Bench {
+            name: "reach_train".into(),
+            runs: 1,
+            warmup: false,
+            work: Box::new(move || {
+                if let Ok(mut t) = Trainer::new(&s, cfg, None) {
+                    std::hint::black_box(t.train(100, &mut |_| true));
+                }
             }),
         },
     ]

@@ -3,7 +3,7 @@
 use clap::{Parser, Subcommand};
 use neurohjr::hjr::{self, Method, SolveSettings};
 use neurohjr::pinn::{
-    NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, SwitchRule, TrainConfig, Trainer,
+    Engage, PinnWeights, Preset, SwitchRule, TrainConfig, Trainer, network_controller,
 };
 use neurohjr::report::{LatencyMode, ReproduceConfig};
 use neurohjr::scenario::{Placement, Scenario};
@@ -73,6 +73,10 @@ enum Command {
         /// line to the goal).
         #[arg(long, default_value = "verge")]
         switch: SwitchRule,
+        /// When a NeuroHJR-T model (`train --preset reach`) drives its policy: start (the whole
+        /// route) | sensed (only while a sensed unsafe disc blocks the straight line).
+        #[arg(long, default_value = "start")]
+        engage: Engage,
     },
     /// Train the NeuroHJR network on a scenario and save the weights (JSON).
     Train {
@@ -109,7 +113,8 @@ enum Command {
     Reproduce(ReproduceArgs),
     /// Write a built-in or random scenario as JSON.
     Scenario {
-        /// Built-in name: scenario-1 | scenario-2 | scenario-3.
+        /// Built-in name: scenario-1 | scenario-2 | scenario-3, or one of the hard worlds: wall |
+        /// u-trap | dense-30 | goal-cluster.
         #[arg(long, conflicts_with = "random")]
         builtin: Option<String>,
         /// Random scenario (with --seed and --obstacles).
@@ -169,6 +174,9 @@ struct ReproduceArgs {
     /// covers, each with its own network, e.g. `101,102,103`.
     #[arg(long, value_delimiter = ',')]
     ablation_random: Vec<u64>,
+    /// Leave NeuroHJR-T (the `reach` preset's network and its rows) out.
+    #[arg(long)]
+    no_reach: bool,
 }
 
 /// Runs the CLI and returns the process exit code.
@@ -258,6 +266,7 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
         calibration,
         switch,
         ablation_random,
+        no_reach,
     } = args;
     let mut cfg = if quick {
         ReproduceConfig::quick()
@@ -266,6 +275,7 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
     };
     cfg.switch = switch;
     cfg.ablation_random_seeds = ablation_random;
+    cfg.reach = !no_reach;
     cfg.latency = latency;
     if let Some(r) = runs {
         cfg.runs = r;
@@ -490,6 +500,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             model,
             no_safety_check,
             switch,
+            engage,
         } => {
             let s = load_scenario(&scenario)?;
             if !(sensor_radius.is_finite() && sensor_radius >= 0.0) {
@@ -520,15 +531,8 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                             train_with_progress(&s, TrainConfig::preset(Preset::Interactive))?
                         }
                     };
-                    Box::new(NeuroHjrController::new(
-                        w,
-                        NeuroHjrSettings {
-                            safety_check: !no_safety_check,
-                            switch,
-                            ..NeuroHjrSettings::default()
-                        },
-                        cfg.dynamics,
-                    ))
+                    // By the model's kind: the paper's switching controller or NeuroHJR-T.
+                    network_controller(&w, !no_safety_check, switch, engage)
                 }
             };
             let rec = rollout(&s, s.start, None, ctrl.as_mut(), &cfg);
@@ -588,7 +592,9 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             out,
         } => {
             let s = match (builtin, random) {
-                (Some(name), _) => Scenario::builtin(&name).map_err(|e| e.to_string())?,
+                (Some(name), _) => Scenario::builtin(&name)
+                    .or_else(|_| Scenario::hard(&name))
+                    .map_err(|e| e.to_string())?,
                 (None, true) => Scenario::random(seed, obstacles, Placement::Uniform)
                     .map_err(|e| e.to_string())?,
                 (None, false) => return Err("give --builtin NAME or --random".into()),

@@ -92,7 +92,9 @@ pub enum ScenarioError {
         max: usize,
     },
     /// No built-in scenario of that name.
-    #[error("unknown built-in scenario `{0}` (known: scenario-1, scenario-2, scenario-3)")]
+    #[error(
+        "unknown built-in scenario `{0}` (known: scenario-1, scenario-2, scenario-3, and the hard worlds wall, u-trap, dense-30, goal-cluster)"
+    )]
     UnknownBuiltin(String),
     /// Random generation could not place the obstacles.
     #[error("could not place {0} obstacles without covering the start or goal")]
@@ -336,6 +338,56 @@ impl Scenario {
             other => return Err(ScenarioError::UnknownBuiltin(other.to_string())),
         };
         Scenario::random(seed, 10, Placement::Corridor(7.0))
+    }
+
+    /// Names of the hard worlds of [`Scenario::hard`].
+    pub const HARD: [&'static str; 4] = ["wall", "u-trap", "dense-30", "goal-cluster"];
+
+    /// A world built to be hard for a local avoider and for a learned value (the NeuroHJR-T
+    /// checks): `wall` (overlapping discs across the world with one 2 m passage far from the
+    /// diagonal), `u-trap` (a U of discs whose mouth faces the start, across the diagonal),
+    /// `dense-30` (30 discs uniform over the world, seed 7) and `goal-cluster` (the goal at
+    /// (30, 30) inside an arc of discs open away from the start).
+    pub fn hard(name: &str) -> Result<Self, ScenarioError> {
+        let base = Scenario::default();
+        let obstacles: Vec<Point> = match name {
+            "wall" => (0..12)
+                .filter(|&k| k != 2)
+                .map(|k| [4.0 * k as f64, 24.0])
+                .collect(),
+            "u-trap" => {
+                // Frame: d along the start-goal diagonal, n across it.
+                let r = std::f64::consts::FRAC_1_SQRT_2;
+                let (d, n) = ([r, r], [-r, r]);
+                let at = |a: f64, b: f64| [22.0 + a * d[0] + b * n[0], 22.0 + a * d[1] + b * n[1]];
+                let mut v: Vec<Point> = (-3..=3).map(|k| at(4.0, 4.0 * k as f64)).collect();
+                for m in 1..=3 {
+                    let a = 4.0 - 4.0 * m as f64;
+                    v.push(at(a, 12.0));
+                    v.push(at(a, -12.0));
+                }
+                v
+            }
+            "dense-30" => return Scenario::random(7, 30, Placement::Uniform),
+            "goal-cluster" => {
+                let mut s = Scenario {
+                    goal: [30.0, 30.0],
+                    ..base
+                };
+                s.obstacles = (0..9)
+                    .map(|k| {
+                        let a = (112.5 + 28.125 * k as f64).to_radians();
+                        [30.0 + 5.5 * a.cos(), 30.0 + 5.5 * a.sin()]
+                    })
+                    .collect();
+                s.validate()?;
+                return Ok(s);
+            }
+            other => return Err(ScenarioError::UnknownBuiltin(other.to_string())),
+        };
+        let s = Scenario { obstacles, ..base };
+        s.validate()?;
+        Ok(s)
     }
 
     /// A short stable hash of the scenario's content (FNV-1a over its JSON), for caches and models.

@@ -84,7 +84,7 @@ pub struct SharedState {
     /// Sensor range ρ, metres. Default 5.
     #[serde(default = "default_sensor")]
     pub sensor_range: f64,
-    /// Training preset, `interactive` or `paper`. Default `interactive`.
+    /// Training preset, `interactive`, `paper` or `reach`. Default `interactive`.
     #[serde(default = "default_preset")]
     pub preset: Preset,
     /// Training epochs. Default 1500 (the interactive preset).

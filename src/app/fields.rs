@@ -22,6 +22,8 @@ pub struct Fields {
     pub contour: Vec<[Point; 2]>,
     /// Min-time T (the scenario version it belongs to).
     pub grid_t: Option<(u64, ValueGrid)>,
+    /// What `v_net` holds: V (safety) or T (reach).
+    pub kind: crate::pinn::ValueKind,
     /// Bumped when V_nn changes.
     net_version: u64,
     /// (scenario version, n) V_true was computed for.
@@ -37,10 +39,11 @@ pub struct Fields {
 
 impl Fields {
     /// A snapshot's field.
-    pub fn set_net(&mut self, f: NetField, version: u64) {
+    pub fn set_net(&mut self, f: NetField, version: u64, kind: crate::pinn::ValueKind) {
         if f.n < 2 || f.v.len() != f.n * f.n || f.u.len() != f.n * f.n {
             return;
         }
+        self.kind = kind;
         self.n = f.n;
         self.v_net = f.v.iter().map(|v| f64::from(*v)).collect();
         self.u_net =
@@ -94,7 +97,8 @@ impl Fields {
             self.v_true = vt;
             self.true_key = (version, n);
         }
-        if self.v_net.is_empty() {
+        if self.v_net.is_empty() || self.kind == crate::pinn::ValueKind::Reach {
+            // A learned time has no zero level set to show.
             self.contour.clear();
         } else if self.contour_key != Some((self.net_version, version)) {
             self.contour_key = Some((self.net_version, version));
@@ -121,6 +125,14 @@ impl NeuroHjrApp {
                 .grid_t
                 .as_ref()
                 .is_some_and(|(v, _)| *v == self.scenario_version),
+            Layer::TNet => !f.v_net.is_empty() && f.kind == crate::pinn::ValueKind::Reach,
+            Layer::TError => {
+                !f.v_net.is_empty()
+                    && f.kind == crate::pinn::ValueKind::Reach
+                    && f.grid_t
+                        .as_ref()
+                        .is_some_and(|(v, _)| *v == self.scenario_version)
+            }
         };
         if !available {
             return None;
@@ -141,6 +153,29 @@ impl NeuroHjrApp {
                     None => return None,
                 },
                 Layer::VTrue => (f.v_true.clone(), f.n),
+                Layer::TError => match &f.grid_t {
+                    Some((_, g)) => {
+                        let world = [
+                            g.grid.hx * (g.grid.nx - 1) as f64,
+                            g.grid.hy * (g.grid.ny - 1) as f64,
+                        ];
+                        let grid = Grid::new(world, f.n);
+                        let mut e = Vec::with_capacity(f.v_net.len());
+                        for j in 0..grid.ny {
+                            for i in 0..grid.nx {
+                                let t = g.interpolate(grid.node(i, j));
+                                let v = f.v_net.get(grid.idx(i, j)).copied().unwrap_or(f64::NAN);
+                                e.push(if t.is_finite() {
+                                    (v - t).abs()
+                                } else {
+                                    f64::INFINITY
+                                });
+                            }
+                        }
+                        (e, f.n)
+                    }
+                    None => return None,
+                },
                 _ => (f.v_net.clone(), f.n),
             };
             // Signed layers share V_true's symmetric range, so colours stay put while training.

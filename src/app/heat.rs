@@ -15,16 +15,22 @@ pub enum Layer {
     Error,
     /// Grid minimum time to the goal T (the `hjr` sweep solver).
     GridT,
+    /// NeuroHJR-T's learned time T_nn (a `reach` network).
+    TNet,
+    /// |T_nn − T_grid| (a `reach` network against the sweep solver).
+    TError,
 }
 
 impl Layer {
     /// All layers, in the order of the UI.
-    pub const ALL: [Layer; 5] = [
+    pub const ALL: [Layer; 7] = [
         Layer::None,
         Layer::VNet,
         Layer::VTrue,
         Layer::Error,
         Layer::GridT,
+        Layer::TNet,
+        Layer::TError,
     ];
 
     /// Label in the UI and the colour bar.
@@ -35,6 +41,26 @@ impl Layer {
             Layer::VTrue => "V_true (target)",
             Layer::Error => "|V_nn − V_true|",
             Layer::GridT => "grid min-time T (s)",
+            Layer::TNet => "T_nn (NeuroHJR-T, s)",
+            Layer::TError => "|T_nn − T_grid| (s)",
+        }
+    }
+
+    /// Whether the layer shows the network of this kind (the grid and None layers show either).
+    pub fn fits(self, kind: crate::pinn::ValueKind) -> bool {
+        use crate::pinn::ValueKind;
+        match self {
+            Layer::VNet | Layer::VTrue | Layer::Error => kind == ValueKind::Safety,
+            Layer::TNet | Layer::TError => kind == ValueKind::Reach,
+            Layer::None | Layer::GridT => true,
+        }
+    }
+
+    /// The network layer of this kind.
+    pub fn network(kind: crate::pinn::ValueKind) -> Layer {
+        match kind {
+            crate::pinn::ValueKind::Safety => Layer::VNet,
+            crate::pinn::ValueKind::Reach => Layer::TNet,
         }
     }
 

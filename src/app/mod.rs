@@ -372,7 +372,7 @@ impl NeuroHjrApp {
             self.sent_config = Some(config);
             self.worker.send(ToWorker::Config(Box::new(config)));
         }
-        let grid_t = if self.layer == Layer::GridT {
+        let grid_t = if matches!(self.layer, Layer::GridT | Layer::TError) {
             GRID_T_NODES
         } else {
             0
@@ -535,8 +535,11 @@ impl NeuroHjrApp {
         self.sync_settings();
         self.worker.send(ToWorker::Train { until });
         self.train.training = true;
-        if self.layer == Layer::VTrue || self.layer == Layer::None {
-            self.layer = Layer::VNet;
+        let kind = crate::pinn::TrainConfig::preset(self.state.preset)
+            .model
+            .kind;
+        if self.layer == Layer::VTrue || self.layer == Layer::None || !self.layer.fits(kind) {
+            self.layer = Layer::network(kind);
         }
     }
 
@@ -590,8 +593,13 @@ impl NeuroHjrApp {
                 }
             }
             FromWorker::Snapshot { weights, field, .. } => {
+                let kind = weights.config.kind;
                 self.train.set_weights(*weights);
-                self.fields.set_net(field, self.train.weights_version);
+                self.fields.set_net(field, self.train.weights_version, kind);
+                // The heatmap follows the network's kind (V_nn or T_nn).
+                if !self.layer.fits(kind) {
+                    self.layer = Layer::network(kind);
+                }
             }
             FromWorker::Trained { epochs } => {
                 self.train.training = false;

@@ -224,21 +224,20 @@ fn layer_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.selectable_value(&mut app.layer, l, l.label());
             }
         });
-    ui.checkbox(&mut app.show_contour, "V_nn = 0 contour");
+    if app.fields.kind == crate::pinn::ValueKind::Safety {
+        ui.checkbox(&mut app.show_contour, "V_nn = 0 contour");
+    }
     ui.checkbox(&mut app.show_arrows, "learned control field");
 }
 
 fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Training");
     let mut preset = app.state.preset;
-    let name = |p: Preset| match p {
-        Preset::Interactive => "interactive",
-        Preset::Paper => "paper",
-    };
+    let name = |p: Preset| p.name();
     egui::ComboBox::from_label("preset")
         .selected_text(name(preset))
         .show_ui(ui, |ui| {
-            for p in [Preset::Interactive, Preset::Paper] {
+            for p in Preset::ALL {
                 ui.selectable_value(&mut preset, p, name(p));
             }
         });
@@ -247,6 +246,8 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         app.state.preset = preset;
         app.state.epochs = c.epochs;
         app.state.lr = c.lr;
+        app.state.n_collocation = c.sampling.n_collocation;
+        app.state.n_boundary = c.sampling.n_boundary;
     }
     ui.horizontal(|ui| {
         ui.label("epochs");
@@ -330,6 +331,31 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     if !app.train.history.is_empty() {
         let h = &app.train.history;
         let c = super::train_config(&app.state);
+        if c.model.kind == crate::pinn::ValueKind::Reach {
+            // NeuroHJR-T's two figures: the Bellman fit and the mean learned time.
+            let series = [
+                plot::Series {
+                    name: "fit (s²)",
+                    color: Color32::from_rgb(90, 160, 255),
+                    values: h.iter().map(|l| l.pde).collect(),
+                },
+                plot::Series {
+                    name: "mean T (s)",
+                    color: Color32::from_rgb(120, 220, 120),
+                    values: h.iter().map(|l| l.value).collect(),
+                },
+            ];
+            plot::log_plot(ui, 170.0, &series);
+            ui.label(
+                RichText::new(format!(
+                    "fit: mean (T_nn − Bellman target)²; targets refreshed every {} steps",
+                    c.reach.refresh
+                ))
+                .weak()
+                .small(),
+            );
+            return;
+        }
         let wg = c.weights.goal;
         let umax = c.model.u_max;
         let series = [

@@ -502,8 +502,9 @@ fn colour_bar(app: &NeuroHjrApp, ui: &Ui, rect: Rect) {
         pos2(rect.left() + 4.0, rect.top() + 14.0),
         Align2::LEFT_CENTER,
         match app.layer {
-            Layer::GridT => "T (s)",
+            Layer::GridT | Layer::TNet => "T (s)",
             Layer::Error => "|ΔV| (m)",
+            Layer::TError => "|ΔT| (s)",
             _ => "V (m)",
         },
         font,

@@ -174,42 +174,40 @@ impl NeuroHjrController {
     }
 }
 
-impl NeuroHjrController {
-    /// The one-step safety check: `u` if its step from `p` keeps out of the sensed unsafe discs
-    /// (or, from inside one, gets no deeper) and inside the world (when it starts there), else
-    /// the closest safe direction of [`CHECK_DIRECTIONS`] at the full box speed, else a stop.
-    /// The flag says whether `u` was replaced.
-    fn safety_check(&self, p: Point, u: Point, map: &Scenario) -> (Point, bool) {
-        let known = &map.obstacles;
-        let rd = map.unsafe_radius();
-        let here = unsafe_distance(p, known, rd);
-        let inside = map.contains(p);
-        let safe = |u: Point| {
-            let q = self.dynamics.step(p, u);
-            if inside && !map.contains(q) {
-                false
-            } else if here >= 0.0 {
-                segment_unsafe_distance(p, q, known, rd) >= 0.0
-            } else {
-                unsafe_distance(q, known, rd) > here
-            }
-        };
-        if safe(u) {
-            return (u, false);
+/// The one-step safety check both networks' controllers share: `u` if its step from `p` keeps
+/// out of the sensed unsafe discs of `map` (or, from inside one, gets no deeper) and inside the
+/// world (when it starts there), else the closest safe direction of [`CHECK_DIRECTIONS`] at the
+/// full box speed, else a stop. The flag says whether `u` was replaced.
+pub fn safety_check(p: Point, u: Point, map: &Scenario, dynamics: &BoxDynamics) -> (Point, bool) {
+    let known = &map.obstacles;
+    let rd = map.unsafe_radius();
+    let here = unsafe_distance(p, known, rd);
+    let inside = map.contains(p);
+    let safe = |u: Point| {
+        let q = dynamics.step(p, u);
+        if inside && !map.contains(q) {
+            false
+        } else if here >= 0.0 {
+            segment_unsafe_distance(p, q, known, rd) >= 0.0
+        } else {
+            unsafe_distance(q, known, rd) > here
         }
-        // Closest in direction: the largest cosine with `u` (|u| is the same for every
-        // candidate, so it is left out).
-        let mut best: Option<(f64, Point)> = None;
-        for k in 0..CHECK_DIRECTIONS {
-            let a = std::f64::consts::TAU * k as f64 / CHECK_DIRECTIONS as f64;
-            let c = box_speed([a.cos(), a.sin()], self.dynamics.u_max);
-            let score = (c[0] * u[0] + c[1] * u[1]) / c[0].hypot(c[1]);
-            if safe(c) && best.is_none_or(|(b, _)| score > b) {
-                best = Some((score, c));
-            }
-        }
-        (best.map_or([0.0, 0.0], |(_, c)| c), true)
+    };
+    if safe(u) {
+        return (u, false);
     }
+    // Closest in direction: the largest cosine with `u` (|u| is the same for every candidate,
+    // so it is left out).
+    let mut best: Option<(f64, Point)> = None;
+    for k in 0..CHECK_DIRECTIONS {
+        let a = std::f64::consts::TAU * k as f64 / CHECK_DIRECTIONS as f64;
+        let c = box_speed([a.cos(), a.sin()], dynamics.u_max);
+        let score = (c[0] * u[0] + c[1] * u[1]) / c[0].hypot(c[1]);
+        if safe(c) && best.is_none_or(|(b, _)| score > b) {
+            best = Some((score, c));
+        }
+    }
+    (best.map_or([0.0, 0.0], |(_, c)| c), true)
 }
 
 /// `u` scaled along its direction to |u|∞ = `u_max` (unchanged when it is nearly zero).
@@ -263,7 +261,7 @@ impl Controller for NeuroHjrController {
             let filtered = self.filter(u, v, g, p, obs.map.goal);
             let u = self.full_speed(filtered);
             let (u, vetoed) = if self.settings.safety_check {
-                self.safety_check(p, u, obs.map)
+                safety_check(p, u, obs.map, &self.dynamics)
             } else {
                 (u, false)
             };
@@ -273,9 +271,205 @@ impl Controller for NeuroHjrController {
                 replanned: false,
                 work: 1,
                 unreachable: false,
+                stalled: false,
             }
         } else {
             ControlOutput::simple(straight, Mode::Straight)
         }
+    }
+}
+
+/// When NeuroHJR-T drives its learned policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engage {
+    /// From the start: the network knows the world it was trained on, so it plans the whole
+    /// route (chosen by measurement, docs/results.md).
+    #[default]
+    Start,
+    /// Only while a sensed unsafe disc is within the margin of the straight segment to the goal
+    /// (the paper's switching, upon sensing); the straight line otherwise.
+    Sensed,
+}
+
+impl Engage {
+    /// The name in the CLI and the tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Engage::Start => "start",
+            Engage::Sensed => "sensed",
+        }
+    }
+}
+
+impl std::str::FromStr for Engage {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "start" => Ok(Engage::Start),
+            "sensed" => Ok(Engage::Sensed),
+            o => Err(format!("unknown engage rule `{o}` (start|sensed)")),
+        }
+    }
+}
+
+/// Settings of the NeuroHJR-T controller. Defaults: from the start, the grid policy's dead band,
+/// a 2 s lookahead, the safety check on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReachControllerSettings {
+    /// When the learned policy drives. Default [`Engage::Start`].
+    pub engage: Engage,
+    /// The box policy: dead band 0.05 (the grid's), lookahead 2 s with a dip tolerance of
+    /// 0.5 s (a learned T has shallow dips that a one-step judgement takes for minima; its
+    /// barrier climbs far faster than the tolerance). Chosen by measurement, docs/method.md.
+    pub policy: crate::hjr::PolicySettings,
+    /// With [`Engage::Sensed`]: engage within this clearance of the straight segment, m.
+    /// Default 0.3 (NeuroHJR's margin).
+    pub switch_margin: f64,
+    /// The one-step safety check against the sensed obstacles ([`safety_check`]). Default true;
+    /// false is the network alone.
+    pub safety_check: bool,
+}
+
+impl Default for ReachControllerSettings {
+    fn default() -> Self {
+        Self {
+            engage: Engage::Start,
+            policy: crate::hjr::PolicySettings {
+                lookahead: 2.0,
+                dip_tolerance: 0.5,
+                ..Default::default()
+            },
+            switch_margin: 0.3,
+            safety_check: true,
+        }
+    }
+}
+
+/// NeuroHJR-T: u = −u_max·sign(∇T_nn) through the grid policy's code ([`crate::hjr::box_control`])
+/// on the learned time, no replanning.
+#[derive(Debug, Clone)]
+pub struct ReachController {
+    /// A reach model ([`super::ValueKind::Reach`]).
+    pub weights: PinnWeights,
+    /// Settings.
+    pub settings: ReachControllerSettings,
+    /// Vehicle model.
+    pub dynamics: BoxDynamics,
+    engaged: bool,
+    /// The last [`STALL_STEPS`] positions, for the stall check.
+    recent: std::collections::VecDeque<Point>,
+}
+
+/// NeuroHJR-T declares itself stalled when it has stayed within [`STALL_RADIUS`] of where it is
+/// for this many steps (10 s at Δt = 0.1 s): a spurious minimum of the learned time, where the
+/// run would otherwise wait for the time limit.
+pub const STALL_STEPS: usize = 100;
+
+/// See [`STALL_STEPS`], m.
+pub const STALL_RADIUS: f64 = 0.5;
+
+impl ReachController {
+    /// A controller driving by `weights` (a reach model).
+    pub fn new(
+        weights: PinnWeights,
+        settings: ReachControllerSettings,
+        dynamics: BoxDynamics,
+    ) -> Self {
+        Self {
+            weights,
+            settings,
+            dynamics,
+            engaged: false,
+            recent: std::collections::VecDeque::with_capacity(STALL_STEPS + 1),
+        }
+    }
+}
+
+impl Controller for ReachController {
+    fn name(&self) -> &str {
+        "neurohjr-t"
+    }
+    fn reset(&mut self) {
+        self.engaged = false;
+        self.recent.clear();
+    }
+    fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
+        let p = obs.position;
+        self.recent.push_back(p);
+        if self.recent.len() > STALL_STEPS {
+            self.recent.pop_front();
+        }
+        let stalled = self.recent.len() == STALL_STEPS
+            && self
+                .recent
+                .iter()
+                .all(|q| (q[0] - p[0]).hypot(q[1] - p[1]) < STALL_RADIUS);
+        let known = &obs.map.obstacles;
+        let rd = obs.map.unsafe_radius();
+        self.engaged = match self.settings.engage {
+            Engage::Start => true,
+            Engage::Sensed => {
+                segment_unsafe_distance(p, obs.map.goal, known, rd) < self.settings.switch_margin
+            }
+        };
+        if !self.engaged {
+            return ControlOutput::simple(
+                straight_control(p, obs.map.goal, &self.dynamics),
+                Mode::Straight,
+            );
+        }
+        let u = crate::hjr::box_control(
+            &self.weights,
+            p,
+            None,
+            &self.settings.policy,
+            &self.dynamics,
+        );
+        let (u, vetoed) = match u {
+            Some(u) if self.settings.safety_check => safety_check(p, u, obs.map, &self.dynamics),
+            Some(u) => (u, false),
+            None => ([0.0, 0.0], false),
+        };
+        ControlOutput {
+            u,
+            mode: if vetoed { Mode::Vetoed } else { Mode::Neural },
+            replanned: false,
+            work: 1,
+            unreachable: false,
+            stalled,
+        }
+    }
+}
+
+/// The controller a network drives, by its kind: [`NeuroHjrController`] (switching by `switch`)
+/// for the safety value, [`ReachController`] (engaged by `engage`) for NeuroHJR-T; the safety
+/// check on or off. The CLI, the Monte Carlo and the verification build network controllers
+/// here.
+pub fn network_controller(
+    w: &PinnWeights,
+    safety_check: bool,
+    switch: SwitchRule,
+    engage: Engage,
+) -> Box<dyn Controller + Send> {
+    match w.config.kind {
+        super::ValueKind::Safety => Box::new(NeuroHjrController::new(
+            w.clone(),
+            NeuroHjrSettings {
+                safety_check,
+                switch,
+                ..NeuroHjrSettings::default()
+            },
+            BoxDynamics::default(),
+        )),
+        super::ValueKind::Reach => Box::new(ReachController::new(
+            w.clone(),
+            ReachControllerSettings {
+                safety_check,
+                engage,
+                ..ReachControllerSettings::default()
+            },
+            BoxDynamics::default(),
+        )),
     }
 }

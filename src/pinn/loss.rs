@@ -37,7 +37,9 @@ impl Default for LossWeights {
     }
 }
 
-/// Loss values read back after a step.
+/// Loss values read back after a step. For [`super::ValueKind::Reach`] the slots hold the
+/// Bellman fit mean((T − T*)²) in s² (`pde`), the mean learned time T over the points in s
+/// (`value`) and 0 (`obstacle`, `goal`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct LossComponents {
     /// Weighted sum.
@@ -63,6 +65,8 @@ pub struct Batch {
     pub r_goal: Tensor<2>,
     /// Nearest obstacle centres [N, 2].
     pub nearest: Tensor<2>,
+    /// NeuroHJR-T's per-point data.
+    pub reach: super::reach::ReachBatch,
 }
 
 impl Batch {
@@ -72,7 +76,11 @@ impl Batch {
             p: self.p.clone().select(0, idx.clone()),
             v_true: self.v_true.clone().select(0, idx.clone()),
             r_goal: self.r_goal.clone().select(0, idx.clone()),
-            nearest: self.nearest.clone().select(0, idx),
+            nearest: self.nearest.clone().select(0, idx.clone()),
+            reach: super::reach::ReachBatch {
+                t0: self.reach.t0.clone().select(0, idx.clone()),
+                target: self.reach.target.clone().select(0, idx),
+            },
         }
     }
 }

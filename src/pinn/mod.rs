@@ -1,16 +1,25 @@
 //! NeuroHJR: the physics-informed network (P_x, P_y) → (u_x, u_y, V), its input gradient by
 //! forward-mode tangents, the four losses, sampling, training and the switching controller.
 
+pub mod bellman;
 mod controller;
 mod loss;
 mod model;
+mod reach;
 mod sampling;
 mod train;
 mod weights;
 
-pub use controller::{ControlSource, NeuroHjrController, NeuroHjrSettings, SwitchRule};
+pub use controller::{
+    CHECK_DIRECTIONS, ControlSource, Engage, NeuroHjrController, NeuroHjrSettings, ReachController,
+    ReachControllerSettings, SwitchRule, network_controller, safety_check,
+};
 pub use loss::{LossComponents, LossWeights, losses, v_true};
 pub use model::{Forward, PinnModel};
+pub use reach::{
+    ReachBatch, ReachSettings, ValueKind, reach_loss, t0_with_grad, time_from_raw,
+    time_grad_from_raw,
+};
 pub use sampling::{Samples, SamplingConfig, normal, sample};
 pub use train::{MAX_NAN_STREAK, Preset, StepReport, TrainConfig, Trainer};
 pub use weights::{Layer, PinnWeights};
@@ -41,6 +50,24 @@ pub struct ModelConfig {
     pub first_gain: f64,
     /// World size for the input normalisation x̂ = 2x/W − 1. Default 45 × 45.
     pub world: [f64; 2],
+    /// What the value head means. Default the paper's safety value (and files without the field
+    /// load as that).
+    #[serde(default)]
+    pub kind: ValueKind,
+    /// Goal centre, for the factored time of [`ValueKind::Reach`]. Default (40, 40).
+    #[serde(default = "default_goal")]
+    pub goal: [f64; 2],
+    /// Goal radius, m, for the factored time. Default 0.5.
+    #[serde(default = "default_goal_radius")]
+    pub goal_radius: f64,
+}
+
+fn default_goal() -> [f64; 2] {
+    [40.0, 40.0]
+}
+
+fn default_goal_radius() -> f64 {
+    0.5
 }
 
 impl Default for ModelConfig {
@@ -52,6 +79,9 @@ impl Default for ModelConfig {
             first_gain: 1.0,
             u_max: 1.0,
             world: [45.0, 45.0],
+            kind: ValueKind::Safety,
+            goal: default_goal(),
+            goal_radius: default_goal_radius(),
         }
     }
 }
@@ -110,6 +140,15 @@ impl ModelConfig {
             return Err(PinnError::Setting {
                 field: "world",
                 why: "must be positive".into(),
+            });
+        }
+        if !(self.goal.iter().all(|g| g.is_finite())
+            && self.goal_radius > 0.0
+            && self.goal_radius.is_finite())
+        {
+            return Err(PinnError::Setting {
+                field: "goal",
+                why: "must be finite with a positive radius".into(),
             });
         }
         Ok(())

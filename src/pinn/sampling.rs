@@ -21,6 +21,10 @@ pub struct SamplingConfig {
     /// V_true = max{min(l, clip), −g}: the clip keeps the target bounded far from obstacles
     /// (and finite without any). Default 10 m.
     pub value_clip: f64,
+    /// Keep the boundary points outside the unsafe discs too (NeuroHJR-T learns T only where
+    /// the HJB holds; its barrier inside is geometric). Default false (the paper's: both sides).
+    #[serde(default)]
+    pub outside_only: bool,
 }
 
 impl Default for SamplingConfig {
@@ -30,6 +34,7 @@ impl Default for SamplingConfig {
             n_boundary: 5000,
             boundary_sigma: 0.5,
             value_clip: 10.0,
+            outside_only: false,
         }
     }
 }
@@ -45,6 +50,13 @@ pub struct Samples {
     pub r_goal: Vec<[f32; 2]>,
     /// Centre of the nearest obstacle (far away when there is none).
     pub nearest: Vec<[f32; 2]>,
+    /// T₀, the obstacle-free time to the goal disc (NeuroHJR-T's factor), s.
+    pub t0: Vec<f32>,
+    /// ∇T₀.
+    pub t0_grad: Vec<[f32; 2]>,
+    /// l, the signed distance to the unsafe set (negative inside a disc; large without
+    /// obstacles), m.
+    pub clearance: Vec<f32>,
 }
 
 impl Samples {
@@ -96,6 +108,9 @@ pub fn sample(s: &Scenario, cfg: &SamplingConfig, seed: u64) -> Samples {
         if !(0.0..=w).contains(&p[0]) || !(0.0..=h).contains(&p[1]) {
             continue;
         }
+        if cfg.outside_only && unsafe_distance(p, &s.obstacles, rd) < 0.0 {
+            continue;
+        }
         pts.push(p);
         made += 1;
     }
@@ -117,6 +132,11 @@ pub fn sample(s: &Scenario, cfg: &SamplingConfig, seed: u64) -> Samples {
             .copied()
             .unwrap_or([1e4, 1e4]);
         out.nearest.push([near[0] as f32, near[1] as f32]);
+        let (t0, g0) = super::reach::t0_with_grad(p, s.goal, s.goal_radius, 1.0);
+        out.t0.push(t0 as f32);
+        out.t0_grad.push([g0[0] as f32, g0[1] as f32]);
+        out.clearance
+            .push(unsafe_distance(p, &s.obstacles, rd).min(1e4) as f32);
     }
     out
 }

@@ -1,8 +1,10 @@
 //! Training: our own loop (Adam, full batch or mini-batches), step-wise for a UI, with NaN
 //! recovery, warm starts and progress callbacks.
 
+use super::bellman::Geometry;
 use super::loss::{Batch, LossComponents, LossWeights, losses};
 use super::model::PinnModel;
+use super::reach::{ReachBatch, ReachSettings, ValueKind, reach_loss};
 use super::sampling::{Samples, SamplingConfig, sample};
 use super::{ModelConfig, PinnError, PinnWeights};
 use crate::scenario::Scenario;
@@ -22,6 +24,22 @@ pub enum Preset {
     /// A usable policy quickly: the same points, mini-batches of 512, 1500 steps, value warm-up,
     /// reweighted losses (see [`TrainConfig::preset`]).
     Interactive,
+    /// NeuroHJR-T: the reach-avoid minimum time from the HJB alone (see [`TrainConfig::preset`]).
+    Reach,
+}
+
+impl Preset {
+    /// Every preset, in the order the app lists them.
+    pub const ALL: [Preset; 3] = [Preset::Interactive, Preset::Paper, Preset::Reach];
+
+    /// The name in the CLI, the weights files and the app.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+            Preset::Interactive => "interactive",
+            Preset::Reach => "reach",
+        }
+    }
 }
 
 impl std::str::FromStr for Preset {
@@ -30,7 +48,8 @@ impl std::str::FromStr for Preset {
         match s {
             "paper" => Ok(Preset::Paper),
             "interactive" => Ok(Preset::Interactive),
-            o => Err(format!("unknown preset `{o}` (paper|interactive)")),
+            "reach" => Ok(Preset::Reach),
+            o => Err(format!("unknown preset `{o}` (paper|interactive|reach)")),
         }
     }
 }
@@ -57,6 +76,12 @@ pub struct TrainConfig {
     /// First steps that train L_value alone, so that ∇V is meaningful before the control losses
     /// act (otherwise L_goal saturates the control head first). Paper: 0.
     pub value_warmup: usize,
+    /// Cosine decay of the learning rate from `lr` to this over `epochs`; `None`: constant.
+    #[serde(default)]
+    pub lr_end: Option<f64>,
+    /// NeuroHJR-T's settings (used when `model.kind` is [`ValueKind::Reach`]).
+    #[serde(default)]
+    pub reach: ReachSettings,
 }
 
 impl TrainConfig {
@@ -72,6 +97,8 @@ impl TrainConfig {
             seed: 0,
             dt: 0.1,
             value_warmup: 0,
+            lr_end: None,
+            reach: ReachSettings::default(),
         };
         match p {
             Preset::Paper => base,
@@ -98,6 +125,25 @@ impl TrainConfig {
                 value_warmup: 500,
                 ..base
             },
+            // NeuroHJR-T (src/pinn/reach.rs; chosen by measurement, docs/method.md).
+            Preset::Reach => Self {
+                model: ModelConfig {
+                    first_gain: 15.0,
+                    kind: ValueKind::Reach,
+                    ..base.model
+                },
+                sampling: SamplingConfig {
+                    n_collocation: 4000,
+                    n_boundary: 2000,
+                    outside_only: true,
+                    ..base.sampling
+                },
+                lr: 3e-3,
+                lr_end: Some(1e-4),
+                epochs: 2500,
+                batch: Some(1024),
+                ..base
+            },
         }
     }
 
@@ -121,6 +167,15 @@ impl TrainConfig {
         }
         if self.batch == Some(0) {
             return bad("batch", "must be positive");
+        }
+        if self.lr_end.is_some_and(|e| !(e > 0.0 && e <= self.lr)) {
+            return bad("lr_end", "must be in (0, lr]");
+        }
+        if !self.reach.is_valid() {
+            return bad(
+                "reach",
+                "refresh in 1..=100000, floor in (0, 1], margin in [0, 10] m",
+            );
         }
         if !(self.dt > 0.0 && self.dt.is_finite()) {
             return bad("dt", "must be positive");
@@ -188,6 +243,12 @@ pub struct Trainer {
     n: usize,
     rng: ChaCha8Rng,
     unsafe_radius: f64,
+    t_scale: f64,
+    geometry: Geometry,
+    points_host: Vec<[f32; 2]>,
+    refreshed_at: Option<usize>,
+    /// Bellman target refreshes so far (NeuroHJR-T).
+    pub refreshes: usize,
     scenario_hash: String,
     /// Steps taken.
     pub epoch: usize,
@@ -204,13 +265,29 @@ fn to_tensor(rows: &[[f32; 2]], device: &Device) -> Tensor<2> {
     Tensor::<2>::from_data(TensorData::new(flat, [rows.len(), 2]), device)
 }
 
-fn upload(s: &Samples, device: &Device) -> Batch {
+fn column(v: &[f32], scale: f32, device: &Device) -> Tensor<2> {
+    let v: Vec<f32> = v.iter().map(|x| x * scale).collect();
+    let n = v.len();
+    Tensor::<2>::from_data(TensorData::new(v, [n, 1]), device)
+}
+
+fn upload(s: &Samples, u_max: f64, device: &Device) -> Batch {
+    let t0 = column(&s.t0, (1.0 / u_max) as f32, device);
     Batch {
+        reach: ReachBatch {
+            target: t0.clone(),
+            t0,
+        },
         p: to_tensor(&s.points, device),
         v_true: Tensor::<2>::from_data(TensorData::new(s.v_true.clone(), [s.len(), 1]), device),
         r_goal: to_tensor(&s.r_goal, device),
         nearest: to_tensor(&s.nearest, device),
     }
+}
+
+/// NeuroHJR-T's time scale (W + H)/(2·u_max): the fit is mean((T − T*)²)/T_scale.
+fn t_scale(s: &Scenario, u_max: f64) -> f64 {
+    (s.world[0] + s.world[1]) / (2.0 * u_max)
 }
 
 impl Trainer {
@@ -224,6 +301,8 @@ impl Trainer {
         cfg.validate()?;
         let mut cfg = cfg;
         cfg.model.world = s.world;
+        cfg.model.goal = s.goal;
+        cfg.model.goal_radius = s.goal_radius;
         let device = Device::flex().autodiff();
         let model = match warm {
             Some(w) => {
@@ -233,12 +312,19 @@ impl Trainer {
                         "warm-start weights have another shape".into(),
                     ));
                 }
+                if w.config.kind != cfg.model.kind {
+                    return Err(PinnError::Model(format!(
+                        "warm-start weights are a {} network, the settings train a {} one",
+                        w.config.kind.name(),
+                        cfg.model.kind.name()
+                    )));
+                }
                 w.to_model(&device)
             }
             None => PinnModel::init(&cfg.model, cfg.seed, &device),
         };
         let samples = sample(s, &cfg.sampling, cfg.seed.wrapping_add(1));
-        let data = upload(&samples, &device);
+        let data = upload(&samples, cfg.model.u_max, &device);
         Ok(Self {
             n: samples.len(),
             cfg,
@@ -248,6 +334,11 @@ impl Trainer {
             data,
             rng: ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_add(2)),
             unsafe_radius: s.unsafe_radius(),
+            t_scale: t_scale(s, cfg.model.u_max),
+            geometry: Geometry::new(s, &cfg.reach, cfg.model.u_max),
+            points_host: samples.points.clone(),
+            refreshed_at: None,
+            refreshes: usize::from(warm.is_some()),
             scenario_hash: s.content_hash(),
             device,
             epoch: warm.map_or(0, |w| w.epochs),
@@ -271,10 +362,16 @@ impl Trainer {
     /// targets are sampled anew.
     pub fn set_scenario(&mut self, s: &Scenario) {
         let samples = sample(s, &self.cfg.sampling, self.cfg.seed.wrapping_add(1));
-        self.data = upload(&samples, &self.device);
+        self.data = upload(&samples, self.cfg.model.u_max, &self.device);
+        self.points_host = samples.points.clone();
+        self.geometry = Geometry::new(s, &self.cfg.reach, self.cfg.model.u_max);
+        self.refreshed_at = None;
         self.n = samples.len();
         self.unsafe_radius = s.unsafe_radius();
         self.scenario_hash = s.content_hash();
+        self.cfg.model.goal = s.goal;
+        self.cfg.model.goal_radius = s.goal_radius;
+        self.t_scale = t_scale(s, self.cfg.model.u_max);
     }
 
     /// Changes the learning rate from the next step on.
@@ -282,6 +379,57 @@ impl Trainer {
         if lr > 0.0 && lr < 1.0 {
             self.cfg.lr = lr;
         }
+    }
+
+    /// The learning rate of the next step: `lr`, or its cosine decay towards `lr_end` (held at
+    /// `lr_end` after `epochs`).
+    pub fn lr_now(&self) -> f64 {
+        match self.cfg.lr_end {
+            Some(end) if self.cfg.epochs > 0 => {
+                let f = (self.epoch as f64 / self.cfg.epochs as f64).min(1.0);
+                end + 0.5 * (self.cfg.lr - end) * (1.0 + (std::f64::consts::PI * f).cos())
+            }
+            _ => self.cfg.lr,
+        }
+    }
+
+    /// Recomputes NeuroHJR-T's Bellman targets now from the current network (what every
+    /// `reach.refresh` steps do; the bench times it).
+    pub fn refresh_now(&mut self) {
+        if let Some(m) = self.model.take() {
+            self.refresh_targets(&m);
+            self.model = Some(m);
+        }
+    }
+
+    /// Recomputes NeuroHJR-T's Bellman targets from a frozen copy of `model` (from the cap
+    /// before a fresh network's first refresh).
+    fn refresh_targets(&mut self, model: &PinnModel) {
+        let frozen = model.clone().valid();
+        let eval = |pts: &[[f32; 2]]| -> Vec<f32> {
+            let device = frozen.value.w.val().device();
+            let mut out = Vec::with_capacity(pts.len());
+            for chunk in pts.chunks(16_384) {
+                let flat: Vec<f32> = chunk.iter().flatten().copied().collect();
+                let p = Tensor::<2>::from_data(TensorData::new(flat, [chunk.len(), 2]), &device);
+                let v = frozen.forward(p, false).v.into_data();
+                // A read-back failure is not expected on the CPU; NaN targets are then skipped
+                // by the trainer's non-finite check.
+                let v = v.try_to_vec::<f32>().unwrap_or_default();
+                out.extend((0..chunk.len()).map(|k| v.get(k).copied().unwrap_or(f32::NAN)));
+            }
+            out
+        };
+        let raw: Option<&super::bellman::RawEval<'_>> = if self.refreshes == 0 {
+            None
+        } else {
+            Some(&eval)
+        };
+        let t = super::bellman::targets(&self.geometry, &self.points_host, raw);
+        let n = t.len();
+        self.data.reach.target = Tensor::<2>::from_data(TensorData::new(t, [n, 1]), &self.device);
+        self.refreshed_at = Some(self.epoch);
+        self.refreshes += 1;
     }
 
     /// Takes `n` optimiser steps and reports the last.
@@ -300,6 +448,13 @@ impl Trainer {
             let Some(model) = self.model.take() else {
                 break;
             };
+            if self.cfg.model.kind == ValueKind::Reach
+                && self
+                    .refreshed_at
+                    .is_none_or(|at| self.epoch >= at + self.cfg.reach.refresh)
+            {
+                self.refresh_targets(&model);
+            }
             let batch = match self.cfg.batch {
                 Some(b) if b < self.n => {
                     let idx: Vec<i64> = (0..b)
@@ -323,7 +478,12 @@ impl Trainer {
             } else {
                 self.cfg.weights
             };
-            let (total, parts) = losses(&model, &batch, &weights, self.unsafe_radius, self.cfg.dt);
+            let (total, parts) = match self.cfg.model.kind {
+                ValueKind::Safety => {
+                    losses(&model, &batch, &weights, self.unsafe_radius, self.cfg.dt)
+                }
+                ValueKind::Reach => reach_loss(&model, batch.p.clone(), &batch.reach, self.t_scale),
+            };
             let read = |t: Tensor<1>| f64::from(t.into_scalar::<f32>());
             let loss = LossComponents {
                 total: read(total.clone()),
@@ -344,7 +504,8 @@ impl Trainer {
             self.nan_streak = 0;
             self.last_good = Some(model.clone());
             let grads = GradientsParams::from_grads(total.backward(), &model);
-            self.model = Some(self.optim.step(self.cfg.lr, model, grads));
+            let lr = self.lr_now();
+            self.model = Some(self.optim.step(lr, model, grads));
             self.epoch += 1;
             self.history.push(loss);
             report.epoch = self.epoch;
@@ -378,12 +539,16 @@ impl Trainer {
             .as_ref()
             .or(self.last_good.as_ref())
             .ok_or_else(|| PinnError::Model("no model".into()))?;
-        PinnWeights::from_model(
+        let mut w = PinnWeights::from_model(
             &m.clone().valid(),
             self.cfg.model,
             self.scenario_hash.clone(),
             self.epoch,
-        )
+        )?;
+        if self.cfg.model.kind == ValueKind::Reach {
+            w.barrier = Some(self.geometry.barrier());
+        }
+        Ok(w)
     }
 
     /// The burn model being trained (for tests and batch evaluation).

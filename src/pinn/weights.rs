@@ -82,6 +82,10 @@ pub struct PinnWeights {
     pub control: Layer,
     /// Value head.
     pub value: Layer,
+    /// NeuroHJR-T's geometric barrier inside the slow region of the world it was trained on
+    /// (absent for the safety kind and in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub barrier: Option<super::bellman::Barrier>,
 }
 
 impl PinnWeights {
@@ -103,6 +107,7 @@ impl PinnWeights {
                 .collect::<Result<_, _>>()?,
             control: Layer::from_dense(&m.control)?,
             value: Layer::from_dense(&m.value)?,
+            barrier: None,
         })
     }
 
@@ -117,7 +122,38 @@ impl PinnWeights {
         }
     }
 
-    /// Value V and control u at every node of `grid` (flat, x fastest, as
+    /// What the value head's raw output `raw` at `p` means: V itself for the safety kind, the
+    /// time T = T₀·(1 + softplus(raw)) for the reach kind.
+    pub fn value_from_raw(&self, p: Point, raw: f64) -> f64 {
+        match self.config.kind {
+            super::ValueKind::Safety => raw,
+            super::ValueKind::Reach => {
+                let c = &self.config;
+                let t0 = crate::dynamics::chebyshev_time_to_disc(p, c.goal, c.goal_radius, c.u_max);
+                super::time_from_raw(t0, raw) + self.barrier.as_ref().map_or(0.0, |b| b.value(p))
+            }
+        }
+    }
+
+    /// The learned time T and ∇T at `p` (a reach model; for a safety model, V and ∇V).
+    pub fn time_with_grad(&self, p: Point) -> (f64, Point) {
+        let (_, v, gv) = self.eval_inner(p, true);
+        match self.config.kind {
+            super::ValueKind::Safety => (v, gv),
+            super::ValueKind::Reach => {
+                let c = &self.config;
+                let (t0, g0) = super::t0_with_grad(p, c.goal, c.goal_radius, c.u_max);
+                let (t, g) = super::time_grad_from_raw(t0, g0, v, gv);
+                let (b, gb) = self
+                    .barrier
+                    .as_ref()
+                    .map_or((0.0, [0.0, 0.0]), |b| b.value_grad(p));
+                (t + b, [g[0] + gb[0], g[1] + gb[1]])
+            }
+        }
+    }
+
+    /// Value (V, or T for a reach model) and control u at every node of `grid` (flat, x fastest, as
     /// [`crate::hjr::Grid::idx`]), by one batched forward pass on the CPU: what a heatmap frame
     /// and `neurohjr value` cost.
     pub fn field(&self, grid: &crate::hjr::Grid) -> (Vec<f64>, Vec<Point>) {
@@ -143,8 +179,9 @@ impl PinnWeights {
             // shortening the field.
             let vs = f.v.into_data().try_to_vec::<f32>().unwrap_or_default();
             let us = f.u.into_data().try_to_vec::<f32>().unwrap_or_default();
-            for k in 0..chunk.len() {
-                v.push(vs.get(k).map_or(f64::NAN, |x| f64::from(*x)));
+            for (k, q) in chunk.iter().enumerate() {
+                let raw = vs.get(k).map_or(f64::NAN, |x| f64::from(*x));
+                v.push(self.value_from_raw([f64::from(q[0]), f64::from(q[1])], raw));
                 u.push(match (us.get(2 * k), us.get(2 * k + 1)) {
                     (Some(a), Some(b)) => [f64::from(*a), f64::from(*b)],
                     _ => [f64::NAN, f64::NAN],
@@ -183,6 +220,11 @@ impl PinnWeights {
         }
         self.control.check(d, Some(2), "control")?;
         self.value.check(d, Some(1), "value")?;
+        if self.barrier.as_ref().is_some_and(|b| !b.is_valid()) {
+            return Err(PinnError::Model(
+                "barrier: non-finite or negative value".into(),
+            ));
+        }
         Ok(())
     }
 
@@ -248,5 +290,22 @@ fn matvec_nobias(l: &Layer, x: &[f32], y: &mut Vec<f32>) {
         for (yo, wo) in y.iter_mut().zip(row) {
             *yo += xi * wo;
         }
+    }
+}
+
+/// A reach model as the time field the box policy follows: T_nn inside the world (its domain),
+/// ∞ outside.
+impl crate::hjr::TimeField for PinnWeights {
+    fn time(&self, p: Point) -> f64 {
+        let [w, h] = self.config.world;
+        if !(p[0] >= 0.0 && p[1] >= 0.0 && p[0] <= w && p[1] <= h) {
+            return f64::INFINITY;
+        }
+        let (_, raw) = self.eval(p);
+        self.value_from_raw(p, raw)
+    }
+    fn time_gradient(&self, p: Point) -> Option<Point> {
+        let (_, g) = self.time_with_grad(p);
+        g.iter().all(|c| c.is_finite()).then_some(g)
     }
 }

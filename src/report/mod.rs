@@ -12,7 +12,7 @@ pub use tables::{Tables, tables};
 use crate::dynamics::unsafe_distance;
 use crate::hjr::{self, HjrPolicy, Method, PolicySettings, SolveSettings};
 use crate::pinn::{
-    NeuroHjrController, NeuroHjrSettings, PinnWeights, Preset, SwitchRule, TrainConfig,
+    Engage, PinnWeights, Preset, SwitchRule, TrainConfig, ValueKind, network_controller,
 };
 use crate::scenario::{Point, Scenario};
 use crate::sim::{
@@ -179,6 +179,16 @@ pub struct ReproduceConfig {
     /// Default none.
     #[serde(default)]
     pub ablation_random_seeds: Vec<u64>,
+    /// Train and evaluate NeuroHJR-T (the `reach` preset) beside NeuroHJR. Default true.
+    #[serde(default = "yes")]
+    pub reach: bool,
+    /// NeuroHJR-T's training steps when not the preset's (`--quick`: 1000).
+    #[serde(default)]
+    pub reach_epochs: Option<usize>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for ReproduceConfig {
@@ -200,6 +210,8 @@ impl Default for ReproduceConfig {
             calibration: LatencyCalibration::default(),
             switch: SwitchRule::default(),
             ablation_random_seeds: Vec::new(),
+            reach: true,
+            reach_epochs: None,
         }
     }
 }
@@ -211,6 +223,7 @@ impl ReproduceConfig {
             runs: 5,
             preset: Preset::Interactive,
             verify_k: 200,
+            reach_epochs: Some(1000),
             ..Self::default()
         }
     }
@@ -277,6 +290,70 @@ pub struct VerifyRow {
     /// Rollouts that left the world rectangle.
     #[serde(default)]
     pub left_world: usize,
+    /// Which network: the paper's safety value or NeuroHJR-T.
+    #[serde(default)]
+    pub kind: ValueKind,
+}
+
+/// NeuroHJR-T's learned time against the sweep solver's T on one world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReachAccuracyRow {
+    /// Scenario.
+    pub scenario: String,
+    /// Grid nodes per axis.
+    pub nodes: usize,
+    /// Nodes compared: at least 0.5 m from every unsafe disc, with a finite sweep T.
+    pub compared: usize,
+    /// Median |T_nn − T_sweep|, s.
+    pub median_error_s: f64,
+    /// 95th percentile of |T_nn − T_sweep|, s.
+    pub p95_error_s: f64,
+    /// Largest |T_nn − T_sweep|, s.
+    pub max_error_s: f64,
+    /// T_nn at the start, s.
+    pub t_start_nn: f64,
+    /// The sweep solver's T at the start, s.
+    pub t_start_grid: f64,
+}
+
+/// Compares a NeuroHJR-T model's T with the sweep solver's on `nodes` per axis.
+pub fn reach_accuracy(name: &str, s: &Scenario, w: &PinnWeights, nodes: usize) -> ReachAccuracyRow {
+    let grid = hjr::solve(s, &SolveSettings::new(Method::Sweep, nodes)).ok();
+    let mut errs = Vec::new();
+    let (mut t_start_grid, mut t_start_nn) = (f64::NAN, f64::NAN);
+    if let Some(g) = &grid {
+        let (tn, _) = w.field(&g.grid);
+        let rd = s.unsafe_radius();
+        for j in 0..g.grid.ny {
+            for i in 0..g.grid.nx {
+                let p = g.grid.node(i, j);
+                let k = g.grid.idx(i, j);
+                if unsafe_distance(p, &s.obstacles, rd) >= 0.5 && g.values[k].is_finite() {
+                    errs.push((tn[k] - g.values[k]).abs());
+                }
+            }
+        }
+        t_start_grid = g.interpolate(s.start);
+        t_start_nn = crate::hjr::TimeField::time(w, s.start);
+    }
+    errs.sort_by(f64::total_cmp);
+    let q = |f: f64| {
+        if errs.is_empty() {
+            f64::NAN
+        } else {
+            errs[((errs.len() - 1) as f64 * f).round() as usize]
+        }
+    };
+    ReachAccuracyRow {
+        scenario: name.to_string(),
+        nodes,
+        compared: errs.len(),
+        median_error_s: q(0.5),
+        p95_error_s: q(0.95),
+        max_error_s: q(1.0),
+        t_start_nn,
+        t_start_grid,
+    }
 }
 
 /// Training cost of one network (offline compute, reported, never hidden).
@@ -290,6 +367,22 @@ pub struct TrainRow {
     pub epochs: usize,
     /// Taken from the cache.
     pub cached: bool,
+    /// Which network.
+    #[serde(default)]
+    pub kind: ValueKind,
+}
+
+impl TrainRow {
+    /// The row of network `w` of world `name`, trained in `seconds` or taken from the cache.
+    pub fn of(name: &str, w: &PinnWeights, seconds: f64, cached: bool) -> Self {
+        Self {
+            scenario: name.to_string(),
+            seconds,
+            epochs: w.epochs,
+            cached,
+            kind: w.config.kind,
+        }
+    }
 }
 
 /// Everything a reproduction measured.
@@ -308,6 +401,9 @@ pub struct Report {
     pub verification: Vec<VerifyRow>,
     /// Training per scenario.
     pub training: Vec<TrainRow>,
+    /// NeuroHJR-T's accuracy per scenario.
+    #[serde(default)]
+    pub reach_accuracy: Vec<ReachAccuracyRow>,
     /// The networks used, per built-in scenario (not written to the JSON report).
     #[serde(skip)]
     pub networks: Vec<(String, Scenario, PinnWeights)>,
@@ -395,6 +491,12 @@ pub enum McMethod {
     /// Conventional grid HJR.
     #[serde(rename = "hjr")]
     Hjr,
+    /// NeuroHJR-T (the learned reach-avoid time's policy) with the one-step safety check.
+    #[serde(rename = "neurohjr-t")]
+    NeuroHjrT,
+    /// NeuroHJR-T alone.
+    #[serde(rename = "neurohjr-t-alone")]
+    NeuroHjrTAlone,
 }
 
 impl McMethod {
@@ -404,24 +506,44 @@ impl McMethod {
             McMethod::NeuroHjr => "neurohjr",
             McMethod::NeuroHjrAlone => "neurohjr-alone",
             McMethod::Hjr => "hjr",
+            McMethod::NeuroHjrT => "neurohjr-t",
+            McMethod::NeuroHjrTAlone => "neurohjr-t-alone",
         }
     }
 
-    /// Whether the method drives the network (and so has a switching rule).
+    /// Whether the method drives the paper's network (and so has a switching rule).
     pub fn is_network(self) -> bool {
-        self != McMethod::Hjr
+        matches!(self, McMethod::NeuroHjr | McMethod::NeuroHjrAlone)
+    }
+
+    /// Whether the method drives the NeuroHJR-T network.
+    pub fn is_reach(self) -> bool {
+        matches!(self, McMethod::NeuroHjrT | McMethod::NeuroHjrTAlone)
+    }
+
+    /// Whether the method's one-step safety check is off (the network alone).
+    pub fn is_alone(self) -> bool {
+        matches!(self, McMethod::NeuroHjrAlone | McMethod::NeuroHjrTAlone)
     }
 }
 
 /// The Monte Carlo's methods, in table order.
-pub const METHODS: [McMethod; 3] = [McMethod::NeuroHjr, McMethod::NeuroHjrAlone, McMethod::Hjr];
+pub const METHODS: [McMethod; 5] = [
+    McMethod::NeuroHjr,
+    McMethod::NeuroHjrAlone,
+    McMethod::Hjr,
+    McMethod::NeuroHjrT,
+    McMethod::NeuroHjrTAlone,
+];
 
 /// Runs `runs` perturbed runs of each of `methods` (of the [`METHODS`]) on `s` with sensor
 /// radius `rho`, NeuroHJR switching by `switch`.
+#[allow(clippy::too_many_arguments)]
 fn monte_carlo(
     name: &str,
     s: &Scenario,
     w: &PinnWeights,
+    wt: Option<&PinnWeights>,
     cfg: &ReproduceConfig,
     rho: f64,
     switch: SwitchRule,
@@ -429,20 +551,21 @@ fn monte_carlo(
 ) -> Vec<RunRow> {
     let idx: Vec<usize> = (0..cfg.runs).collect();
     let rows = par_map(&idx, |&k| {
-        monte_carlo_run(name, s, Some(w), cfg, rho, switch, methods, k)
+        monte_carlo_run(name, s, Some(w), wt, cfg, rho, switch, methods, k)
     });
     rows.into_iter().flatten().collect()
 }
 
 /// Run `k` of the Monte Carlo on world `name`: the start and sensed obstacles perturbed as
-/// [`perturbation`] with the name's salt, then each of `methods` from there (the network's only
-/// when `w` is given). [`reproduce`] and the app's Monte Carlo panel both run this, so the
+/// [`perturbation`] with the name's salt, then each of `methods` from there (the paper's
+/// network's only when `w` is given, NeuroHJR-T's only when `wt` is). [`reproduce`] and the app's Monte Carlo panel both run this, so the
 /// panel's figures for a built-in equal `reproduce`'s under the same settings.
 #[allow(clippy::too_many_arguments)]
 pub fn monte_carlo_run(
     name: &str,
     s: &Scenario,
     w: Option<&PinnWeights>,
+    wt: Option<&PinnWeights>,
     cfg: &ReproduceConfig,
     rho: f64,
     switch: SwitchRule,
@@ -452,20 +575,8 @@ pub fn monte_carlo_run(
     let (start, sensed) = perturbation(s, cfg, salt(name), k);
     let mut out = Vec::with_capacity(methods.len());
     for &method in methods {
-        let (mut ctrl, per_unit): (Box<dyn Controller>, f64) = match (method, w) {
-            (McMethod::NeuroHjr | McMethod::NeuroHjrAlone, Some(w)) => (
-                Box::new(NeuroHjrController::new(
-                    w.clone(),
-                    NeuroHjrSettings {
-                        safety_check: method == McMethod::NeuroHjr,
-                        switch,
-                        ..NeuroHjrSettings::default()
-                    },
-                    Default::default(),
-                )),
-                cfg.calibration.nn_s_per_eval,
-            ),
-            (McMethod::NeuroHjr | McMethod::NeuroHjrAlone, None) => continue,
+        let net = if method.is_reach() { wt } else { w };
+        let (mut ctrl, per_unit): (Box<dyn Controller + Send>, f64) = match (method, net) {
             (McMethod::Hjr, _) => (
                 Box::new(HjrController::new(
                     HjrControllerSettings {
@@ -476,6 +587,11 @@ pub fn monte_carlo_run(
                 )),
                 cfg.calibration.grid_s_per_unit,
             ),
+            (_, Some(net)) => (
+                network_controller(net, !method.is_alone(), switch, Engage::default()),
+                cfg.calibration.nn_s_per_eval,
+            ),
+            (_, None) => continue,
         };
         let rc = RolloutConfig {
             sensor_range: rho,
@@ -565,8 +681,9 @@ pub fn accuracy(name: &str, s: &Scenario, w: &PinnWeights, nodes: usize, clip: f
     }
 }
 
-/// Rolls out NeuroHJR from `k` uniform safe starts and bounds the violation rate, with its
-/// one-step safety check on or off (`safety_check`; off verifies the network alone).
+/// Rolls out a network's controller (NeuroHJR or NeuroHJR-T, by its kind) from `k` uniform safe
+/// starts and bounds the violation rate, with its one-step safety check on or off
+/// (`safety_check`; off verifies the network alone).
 pub fn verify(
     name: &str,
     s: &Scenario,
@@ -588,17 +705,12 @@ pub fn verify(
         }
     }
     let results = par_map(&starts, |p| {
-        let settings = NeuroHjrSettings {
-            safety_check,
-            switch: cfg.switch,
-            ..Default::default()
-        };
-        let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
+        let mut c = network_controller(w, safety_check, cfg.switch, Engage::default());
         let rc = RolloutConfig {
             sensor_range: cfg.sensor_radius,
             ..Default::default()
         };
-        let m = rollout(s, *p, None, &mut c, &rc).metrics;
+        let m = rollout(s, *p, None, c.as_mut(), &rc).metrics;
         (m.violated, m.reached, m.vetoed_steps, m.left_world)
     });
     let violations = results.iter().filter(|r| r.0).count();
@@ -612,6 +724,7 @@ pub fn verify(
         safety_check,
         vetoed_steps: results.iter().map(|r| r.2).sum(),
         left_world: results.iter().filter(|r| r.3).count(),
+        kind: w.config.kind,
     }
 }
 
@@ -647,17 +760,29 @@ pub fn reproduce(
     }
     progress(&format!("networks for {}", names.join(", ")), 0.0);
     let trained = par_map(&scenarios, |s| models(s, &train));
+    let mut reach_train = TrainConfig::preset(Preset::Reach);
+    if let Some(e) = cfg.reach_epochs {
+        reach_train.epochs = e;
+    }
+    // NeuroHJR-T on the built-ins (Tables I-III's rows, accuracy, verification).
+    let reach_trained = if cfg.reach {
+        progress("NeuroHJR-T networks", 0.15);
+        par_map(&scenarios[..builtins], |s| models(s, &reach_train))
+    } else {
+        Vec::new()
+    };
     let mut weights = Vec::new();
     let mut training = Vec::new();
     for ((name, s), result) in names.iter().zip(scenarios).zip(trained) {
         let (w, seconds, cached) = result?;
-        training.push(TrainRow {
-            scenario: name.to_string(),
-            seconds,
-            epochs: w.epochs,
-            cached,
-        });
+        training.push(TrainRow::of(name, &w, seconds, cached));
         weights.push((name.to_string(), s, w));
+    }
+    let mut reach_weights: Vec<PinnWeights> = Vec::new();
+    for (name, result) in names.iter().zip(reach_trained) {
+        let (w, seconds, cached) = result?;
+        training.push(TrainRow::of(name, &w, seconds, cached));
+        reach_weights.push(w);
     }
     // The random worlds are in Table III only.
     let extra = weights.split_off(builtins);
@@ -669,6 +794,7 @@ pub fn reproduce(
             name,
             s,
             w,
+            reach_weights.get(i),
             cfg,
             cfg.sensor_radius,
             cfg.switch,
@@ -676,7 +802,8 @@ pub fn reproduce(
         ));
     }
     // Table III on every built-in: both methods at the other radii with the configured rule,
-    // and NeuroHJR with the other rule at every radius (the grid HJR has no switching rule).
+    // and NeuroHJR with the other rule at every radius (the grid HJR has no switching rule);
+    // NeuroHJR-T alone at the other radii.
     for (i, (name, s, w)) in weights.iter().chain(&extra).enumerate() {
         progress(&format!("sensor radius {name}"), 0.6 + 0.02 * i as f64);
         let builtin = i < weights.len();
@@ -686,10 +813,11 @@ pub fn reproduce(
                     name,
                     s,
                     w,
+                    reach_weights.get(i),
                     cfg,
                     *rho,
                     cfg.switch,
-                    &[McMethod::NeuroHjr, McMethod::Hjr],
+                    &[McMethod::NeuroHjr, McMethod::Hjr, McMethod::NeuroHjrTAlone],
                 ));
             }
             for rule in SwitchRule::ALL.into_iter().filter(|r| *r != cfg.switch) {
@@ -697,6 +825,7 @@ pub fn reproduce(
                     name,
                     s,
                     w,
+                    None,
                     cfg,
                     *rho,
                     rule,
@@ -723,6 +852,17 @@ pub fn reproduce(
             verification.push(verify(name, s, w, cfg, safety_check));
         }
     }
+    let mut reach_accuracy_rows = Vec::new();
+    for ((name, s, _), wt) in weights.iter().zip(&reach_weights) {
+        progress(
+            &format!("NeuroHJR-T accuracy and verification {name}"),
+            0.95,
+        );
+        reach_accuracy_rows.push(reach_accuracy(name, s, wt, cfg.accuracy_nodes));
+        for safety_check in [false, true] {
+            verification.push(verify(name, s, wt, cfg, safety_check));
+        }
+    }
     progress("done", 1.0);
     Ok(Report {
         config: cfg.clone(),
@@ -731,6 +871,7 @@ pub fn reproduce(
         accuracy: accuracy_rows,
         verification,
         training,
+        reach_accuracy: reach_accuracy_rows,
         networks: weights,
     })
 }

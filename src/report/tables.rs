@@ -145,6 +145,7 @@ pub fn tables(r: &Report) -> Tables {
         for (i, scen) in names.iter().enumerate() {
             let nn = select(r, scen, McMethod::NeuroHjr, rho);
             let hj = select(r, scen, McMethod::Hjr, rho);
+            let nt = select(r, scen, McMethod::NeuroHjrTAlone, rho);
             let (a, b) = (stat(&nn, f), stat(&hj, f));
             if let Some((m, _)) = a {
                 nn_means.push(m);
@@ -162,6 +163,8 @@ pub fn tables(r: &Report) -> Tables {
                 format!("{:.digits$}", paper[i].0),
                 format!("{:.digits$}", paper[i].1),
                 format!("{:.1}", (paper[i].1 - paper[i].0) / paper[i].1 * 100.0),
+                pm(stat(&nt, f), digits),
+                reached(&nt),
             ]);
         }
         let avg = |v: &Vec<f64>| (v.len() == names.len()).then(|| mean_std(v)).flatten();
@@ -179,6 +182,8 @@ pub fn tables(r: &Report) -> Tables {
             format!("{pa:.digits$}"),
             format!("{pb:.digits$}"),
             format!("{:.1}", (pb - pa) / pb * 100.0),
+            "".into(),
+            "".into(),
         ]);
         out.push(Table {
             name: name.into(),
@@ -193,6 +198,8 @@ pub fn tables(r: &Report) -> Tables {
                 "NeuroHJR (paper)".into(),
                 "HJR (paper)".into(),
                 format!("{unit} (paper)"),
+                "NeuroHJR-T alone (ours)".into(),
+                "NeuroHJR-T alone reached".into(),
             ],
             rows,
         });
@@ -212,6 +219,7 @@ pub fn tables(r: &Report) -> Tables {
             for rho in &r.config.ablation_radii {
                 let nn = select_rule(r, scen, McMethod::NeuroHjr, *rho, rule);
                 let hj = select(r, scen, McMethod::Hjr, *rho);
+                let nt = select(r, scen, McMethod::NeuroHjrTAlone, *rho);
                 if nn.is_empty() && hj.is_empty() {
                     continue;
                 }
@@ -230,6 +238,8 @@ pub fn tables(r: &Report) -> Tables {
                     reached(&hj),
                     paper.map_or("–".into(), |p| format!("{:.1}", p.1)),
                     paper.map_or("–".into(), |p| format!("{:.2}", p.2)),
+                    pm(stat(&nt, |m| m.metrics.time_s), 1),
+                    reached(&nt),
                 ]);
             }
         }
@@ -252,6 +262,8 @@ pub fn tables(r: &Report) -> Tables {
             "HJR reached",
             "NeuroHJR time s (paper)",
             "NeuroHJR length m (paper)",
+            "NeuroHJR-T alone time s (ours)",
+            "NeuroHJR-T alone reached",
         ]
         .map(String::from)
         .to_vec(),
@@ -281,6 +293,7 @@ pub fn tables(r: &Report) -> Tables {
                 count(|r| r.metrics.collided),
                 count(|r| r.metrics.violated),
                 count(|r| r.metrics.reason == Some(crate::sim::Reason::Timeout)),
+                count(|r| r.metrics.reason == Some(crate::sim::Reason::Stalled)),
                 count(|r| r.metrics.left_world),
                 format!("{minc:.3}"),
                 compute.map_or("–".into(), |(m, _)| format!("{m:.4}")),
@@ -300,6 +313,7 @@ pub fn tables(r: &Report) -> Tables {
             "collisions",
             "unsafe-disc violations",
             "timeouts",
+            "stalled",
             "left the world",
             "min clearance m",
             "mean compute s",
@@ -340,10 +354,45 @@ pub fn tables(r: &Report) -> Tables {
             .collect(),
     });
     out.push(Table {
-        name: "verification".into(),
-        title: "Verification: NeuroHJR from uniform safe starts".into(),
+        name: "reach_accuracy".into(),
+        title: format!(
+            "NeuroHJR-T: learned T against the sweep solver's T on the {}-node grid, nodes at least \
+             0.5 m from the unsafe discs",
+            r.config.accuracy_nodes
+        ),
         header: [
             "scenario",
+            "nodes compared",
+            "median |T_nn − T_sweep| s",
+            "p95 s",
+            "max s",
+            "T_nn(start) s",
+            "T_sweep(start) s",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: r
+            .reach_accuracy
+            .iter()
+            .map(|a| {
+                vec![
+                    a.scenario.clone(),
+                    a.compared.to_string(),
+                    format!("{:.3}", a.median_error_s),
+                    format!("{:.3}", a.p95_error_s),
+                    format!("{:.3}", a.max_error_s),
+                    format!("{:.2}", a.t_start_nn),
+                    format!("{:.2}", a.t_start_grid),
+                ]
+            })
+            .collect(),
+    });
+    out.push(Table {
+        name: "verification".into(),
+        title: "Verification: the networks from uniform safe starts".into(),
+        header: [
+            "scenario",
+            "network",
             "safety check",
             "K",
             "violations",
@@ -361,6 +410,10 @@ pub fn tables(r: &Report) -> Tables {
             .map(|v| {
                 vec![
                     v.scenario.clone(),
+                    match v.kind {
+                        crate::pinn::ValueKind::Safety => "NeuroHJR".to_string(),
+                        crate::pinn::ValueKind::Reach => "NeuroHJR-T".to_string(),
+                    },
                     if v.safety_check {
                         format!("on ({} steps vetoed)", v.vetoed_steps)
                     } else {
@@ -380,7 +433,7 @@ pub fn tables(r: &Report) -> Tables {
     out.push(Table {
         name: "training".into(),
         title: "Offline compute: training".into(),
-        header: ["scenario", "epochs", "seconds", "from cache"]
+        header: ["scenario", "network", "epochs", "seconds", "from cache"]
             .map(String::from)
             .to_vec(),
         rows: r
@@ -389,6 +442,7 @@ pub fn tables(r: &Report) -> Tables {
             .map(|t| {
                 vec![
                     t.scenario.clone(),
+                    t.kind.name().to_string(),
                     t.epochs.to_string(),
                     format!("{:.1}", t.seconds),
                     t.cached.to_string(),

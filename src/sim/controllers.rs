@@ -142,6 +142,7 @@ impl Controller for HjrController {
             replanned,
             work,
             unreachable: u.is_none(),
+            stalled: false,
         }
     }
 }

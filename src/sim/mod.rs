@@ -100,6 +100,8 @@ pub struct ControlOutput {
     pub work: u64,
     /// The controller finds the goal unreachable from here.
     pub unreachable: bool,
+    /// The controller finds itself stuck (no progress for a while): the run ends.
+    pub stalled: bool,
 }
 
 impl ControlOutput {
@@ -111,6 +113,7 @@ impl ControlOutput {
             replanned: false,
             work: 0,
             unreachable: false,
+            stalled: false,
         }
     }
 }

@@ -54,6 +54,10 @@ pub enum Reason {
     Unreachable,
     /// The vehicle entered a physical obstacle.
     Collided,
+    /// The controller stopped making progress: it has stayed within 0.5 m for 10 s
+    /// ([`crate::sim::ControlOutput::stalled`]; NeuroHJR-T at a spurious minimum of its learned
+    /// time).
+    Stalled,
 }
 
 /// The metrics of one run (the CLI's `simulate --json` fields).
@@ -309,6 +313,11 @@ impl Rollout {
         m.compute_s += spent;
         if out.unreachable {
             m.reason = Some(Reason::Unreachable);
+            self.done = true;
+            return;
+        }
+        if out.stalled {
+            m.reason = Some(Reason::Stalled);
             self.done = true;
             return;
         }

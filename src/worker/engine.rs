@@ -6,7 +6,10 @@
 use super::protocol::{FromWorker, McRun, NetField, RunSettings, SweepRow, ToWorker, WorldSpec};
 use crate::dynamics::BoxDynamics;
 use crate::hjr::{self, Grid, Method, SolveSettings};
-use crate::pinn::{NeuroHjrController, PinnWeights, TrainConfig, Trainer};
+use crate::pinn::{
+    NeuroHjrController, PinnWeights, ReachController, ReachControllerSettings, TrainConfig,
+    Trainer, ValueKind,
+};
 use crate::report::{LatencyMode, McMethod, ReproduceConfig, monte_carlo_run, world_name};
 use crate::sim::{
     Controller, ControllerKind, HjrController, HjrControllerSettings, Latency, Rollout,
@@ -387,7 +390,8 @@ impl Engine {
         }
     }
 
-    /// A live NeuroHJR run on the newest weights, unless one is queued or under way.
+    /// A live NeuroHJR run on the newest weights, unless one is queued already (one under way
+    /// keeps going; the queued one follows it).
     fn queue_live_neurohjr(&mut self) {
         let wanted = self.runs.live
             && self.weights.is_some()
@@ -401,11 +405,9 @@ impl Engine {
                 }
             )
         });
-        let running = self
-            .active
-            .as_ref()
-            .is_some_and(|a| a.kind == ControllerKind::NeuroHjr);
-        if wanted && !queued && !running {
+        // One queued behind a running one: the run that follows drives the newest weights (the
+        // last snapshot of a training would otherwise be left with an older route).
+        if wanted && !queued {
             self.jobs.push_back(Job::Run {
                 kind: ControllerKind::NeuroHjr,
                 live: true,
@@ -429,9 +431,20 @@ impl Engine {
     fn controller(&self, kind: ControllerKind) -> Option<Box<dyn Controller>> {
         let d = BoxDynamics::default();
         match kind {
-            ControllerKind::NeuroHjr => self.weights.as_ref().map(|w| {
-                Box::new(NeuroHjrController::new(w.clone(), self.runs.neurohjr(), d))
-                    as Box<dyn Controller>
+            ControllerKind::NeuroHjr => self.weights.as_ref().map(|w| match w.config.kind {
+                ValueKind::Safety => {
+                    Box::new(NeuroHjrController::new(w.clone(), self.runs.neurohjr(), d))
+                        as Box<dyn Controller>
+                }
+                // NeuroHJR-T drives its own policy; the run settings' safety check applies.
+                ValueKind::Reach => Box::new(ReachController::new(
+                    w.clone(),
+                    ReachControllerSettings {
+                        safety_check: self.runs.neurohjr().safety_check,
+                        ..ReachControllerSettings::default()
+                    },
+                    d,
+                )),
             }),
             ControllerKind::Hjr => Some(Box::new(HjrController::new(
                 HjrControllerSettings {
@@ -676,14 +689,25 @@ impl Engine {
             },
             ..ReproduceConfig::default()
         };
+        // The network's row is NeuroHJR's or NeuroHJR-T's by the network's kind.
+        let reach = self
+            .weights
+            .as_ref()
+            .is_some_and(|w| w.config.kind == ValueKind::Reach);
+        let (w, wt, nn) = if reach {
+            (None, self.weights.as_ref(), McMethod::NeuroHjrT)
+        } else {
+            (self.weights.as_ref(), None, McMethod::NeuroHjr)
+        };
         let rows = monte_carlo_run(
             &world_name(&world.scenario),
             &world.scenario,
-            self.weights.as_ref(),
+            w,
+            wt,
             &cfg,
             self.runs.sensor_range,
             self.runs.switch,
-            &[McMethod::NeuroHjr, McMethod::Hjr],
+            &[nn, McMethod::Hjr],
             k,
         );
         let pick = |m: McMethod| rows.iter().find(|r| r.method == m);
@@ -692,7 +716,7 @@ impl Engine {
         };
         let run = McRun {
             start: hjr.start,
-            neurohjr: pick(McMethod::NeuroHjr).map(|r| r.metrics.clone()),
+            neurohjr: pick(nn).map(|r| r.metrics.clone()),
             hjr: hjr.metrics.clone(),
         };
         let version = world.version;

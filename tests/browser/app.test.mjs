@@ -339,6 +339,29 @@ try {
   results.fps_training_800x600 = Number(g[1]);
   results.epochs_per_s_800x600 = Number(g[2]);
 
+  // NeuroHJR-T in the browser: a shared state with the `reach` preset trains in the worker like
+  // the others, its heatmap is T_nn, and the NeuroHJR run drives the learned time's policy. The
+  // page above stops first (its worker would share the cores).
+  await page.close();
+  {
+    const pageT = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+    const { errors: errorsT, waitFor: waitT } = watch(pageT, 'reach');
+    const reachState = { scenario: { obstacles: [[14, 14], [26, 27]] }, preset: 'reach', epochs: 300, seed: 11, n_collocation: 4000, n_boundary: 2000 };
+    const reachPayload = Buffer.from(JSON.stringify(reachState)).toString('base64url');
+    const tT = Date.now();
+    await pageT.goto(`${base}/index.html?autotrain=1#s=${reachPayload}`);
+    await waitT((t) => t === 'neurohjr: ready', 'reach: ready', 60000);
+    const doneT = await waitT((t) => t === 'neurohjr: trained epochs=300', 'reach: trained epochs=300', 300000);
+    results.reach_ready_to_trained_300_s = (doneT.t - tT) / 1000;
+    const runT = await waitT((t) => /^neurohjr: run neurohjr reached=(true|false) time=[\d.]+ length=[\d.]+ epoch=3\d\d$/.test(t), 'reach: a NeuroHJR-T run on the trained weights', 180000);
+    console.log(`reach: ${runT.text} (${results.reach_ready_to_trained_300_s} s to 300 epochs)`);
+    const shotT = path.join(outDir, 'reach.png');
+    await pageT.screenshot({ path: shotT });
+    results.screenshot_reach = checkScreenshot(shotT, 'reach');
+    if (errorsT.length) fail(`reach: console errors ${errorsT.join(' | ')}`);
+    await pageT.close();
+  }
+
   // Sizes of what was served: the UI module and the worker's.
   for (const f of fs.readdirSync(dist).filter((f) => f.endsWith('.wasm'))) {
     const bytes = fs.readFileSync(path.join(dist, f));

@@ -443,3 +443,171 @@ fn a_streak_of_non_finite_losses_ends_training() {
     assert!(r.diverged);
     assert_eq!(t.nan_events, MAX_NAN_STREAK);
 }
+
+fn small_reach_cfg() -> TrainConfig {
+    let mut cfg = TrainConfig::preset(Preset::Reach);
+    cfg.model.hidden = 16;
+    cfg.sampling.n_collocation = 300;
+    cfg.sampling.n_boundary = 200;
+    cfg.batch = Some(128);
+    cfg.reach.refresh = 5;
+    cfg.seed = 5;
+    cfg
+}
+
+#[test]
+fn reach_weights_record_their_kind_and_old_files_load_as_the_papers() {
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let mut t = Trainer::new(&s, small_reach_cfg(), None).unwrap();
+    t.step(12);
+    assert_eq!(t.refreshes, 3, "a refresh at steps 0, 5 and 10");
+    let w = t.weights().unwrap();
+    assert_eq!(w.config.kind, ValueKind::Reach);
+    assert!(w.barrier.is_some());
+    let back = PinnWeights::from_json(&w.to_json()).unwrap();
+    assert_eq!(back, w);
+    // A file from before the reach kind (no `kind`, no goal, no barrier) is the paper's kind.
+    let mut safety = small_cfg();
+    safety.model.hidden = 16;
+    let mut t = Trainer::new(&s, safety, None).unwrap();
+    t.step(2);
+    let mut v: serde_json::Value = serde_json::from_str(&t.weights().unwrap().to_json()).unwrap();
+    let cfg = v["config"].as_object_mut().unwrap();
+    for k in ["kind", "goal", "goal_radius"] {
+        assert!(cfg.remove(k).is_some(), "{k}");
+    }
+    let old = PinnWeights::from_json(&v.to_string()).unwrap();
+    assert_eq!(old.config.kind, ValueKind::Safety);
+    assert!(old.barrier.is_none());
+    // A reach trainer refuses safety weights as its warm start (and the reverse).
+    let e = Trainer::new(&s, small_reach_cfg(), Some(&old))
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("safety"), "{e}");
+}
+
+#[test]
+fn reach_time_is_t0_factored_and_its_gradient_matches_finite_differences() {
+    use neurohjr::dynamics::chebyshev_time_to_disc;
+    use neurohjr::hjr::TimeField;
+    let s = Scenario::builtin("scenario-2").unwrap();
+    let mut t = Trainer::new(&s, small_reach_cfg(), None).unwrap();
+    t.step(20);
+    let w = t.weights().unwrap();
+    let b = w.barrier.clone().unwrap();
+    // T ≥ T₀ everywhere, 0 on the goal; ∇T (tangents, the factor, the barrier) against central
+    // differences of T (f32 network: tolerance 2e-3 s/m relative to |∇T|₁ ≈ 1).
+    let h = 1e-3;
+    let mut compared = 0;
+    for k in 0..60 {
+        let p = [1.0 + 0.71 * k as f64 % 43.0, 2.0 + 1.37 * k as f64 % 42.0];
+        let (tv, g) = w.time_with_grad(p);
+        let t0 = chebyshev_time_to_disc(p, s.goal, s.goal_radius, 1.0);
+        assert!(tv >= t0 - 1e-6, "{p:?}: {tv} < T₀ {t0}");
+        // Away from the kinks of T₀ (its diagonals) and of the barrier (the slow-disc edges).
+        let d = [p[0] - s.goal[0], p[1] - s.goal[1]];
+        let l = neurohjr::dynamics::unsafe_distance(p, &b.obstacles, b.slow_radius);
+        if (d[0].abs() - d[1].abs()).abs() < 0.05 || l.abs() < 0.05 {
+            continue;
+        }
+        let fx = (w.time([p[0] + h, p[1]]) - w.time([p[0] - h, p[1]])) / (2.0 * h);
+        let fy = (w.time([p[0], p[1] + h]) - w.time([p[0], p[1] - h])) / (2.0 * h);
+        let tol = 2e-3 * (1.0 + g[0].abs() + g[1].abs());
+        assert!(
+            (fx - g[0]).abs() < tol && (fy - g[1]).abs() < tol,
+            "{p:?}: {g:?} vs {fx} {fy}"
+        );
+        compared += 1;
+    }
+    assert!(compared > 40, "{compared}");
+    assert_eq!(w.time(s.goal), 0.0);
+    // The batched field holds the same T as single queries.
+    let grid = neurohjr::hjr::Grid::new(s.world, 9);
+    let (v, _) = w.field(&grid);
+    for j in 0..9 {
+        for i in 0..9 {
+            let p = grid.node(i, j);
+            let single = w.time(p);
+            assert!(
+                (v[grid.idx(i, j)] - single).abs() < 1e-3 * (1.0 + single),
+                "{p:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn reach_settings_are_validated() {
+    let mut c = TrainConfig::preset(Preset::Reach);
+    c.reach.floor = 0.0;
+    assert!(c.validate().is_err());
+    let mut c = TrainConfig::preset(Preset::Reach);
+    c.reach.refresh = 0;
+    assert!(c.validate().is_err());
+    let mut c = TrainConfig::preset(Preset::Reach);
+    c.reach.margin = f64::NAN;
+    assert!(c.validate().is_err());
+    let mut c = TrainConfig::preset(Preset::Reach);
+    c.lr_end = Some(1.0);
+    assert!(c.validate().is_err());
+    assert!(TrainConfig::preset(Preset::Reach).validate().is_ok());
+    assert_eq!("reach".parse::<Preset>(), Ok(Preset::Reach));
+}
+
+#[test]
+fn reach_network_drives_scenario_1_alone_and_does_not_tunnel_through_the_wall() {
+    // NeuroHJR-T with the `reach` preset (docs/results.md has the whole picture, failures
+    // included). Scenario-1: the network alone (no safety check) reaches the goal without a
+    // collision or an unsafe-disc violation within 1.10 × the sweep solver's T(start) (measured
+    // 1.015), its median |T_nn − T_sweep| ≤ 1.0 s on nodes 0.5 m clear of the discs (measured
+    // 0.79 s; the 0.5 s is not met yet). The wall of discs with one passage: T_nn(start)
+    // within 10 % of the sweep's (measured 53.3 against 54.75 s, where a residual-trained T
+    // tunnels to ~39 s), the learned value iteration carrying the goal round the wall.
+    use neurohjr::report::reach_accuracy;
+    use neurohjr::sim::{RolloutConfig, rollout};
+    let worlds = [
+        Scenario::builtin("scenario-1").unwrap(),
+        Scenario::hard("wall").unwrap(),
+    ];
+    let trained: Vec<PinnWeights> = worlds
+        .par_iter()
+        .map(|s| {
+            let mut t = Trainer::new(s, TrainConfig::preset(Preset::Reach), None).unwrap();
+            t.train(100, &mut |_| true);
+            t.weights().unwrap()
+        })
+        .collect();
+    let acc = reach_accuracy("scenario-1", &worlds[0], &trained[0], 181);
+    println!("{acc:?}");
+    assert!(acc.median_error_s <= 1.0, "{acc:?}");
+    let mut c = ReachController::new(
+        trained[0].clone(),
+        ReachControllerSettings {
+            safety_check: false,
+            ..Default::default()
+        },
+        Default::default(),
+    );
+    let m = rollout(
+        &worlds[0],
+        worlds[0].start,
+        None,
+        &mut c,
+        &RolloutConfig::default(),
+    )
+    .metrics;
+    println!("{m:?}");
+    assert!(m.reached && !m.collided && !m.violated, "{m:?}");
+    assert!(
+        m.time_s <= 1.10 * acc.t_start_grid,
+        "{} vs {}",
+        m.time_s,
+        acc.t_start_grid
+    );
+    let wall = reach_accuracy("wall", &worlds[1], &trained[1], 181);
+    println!("{wall:?}");
+    assert!(
+        (wall.t_start_nn - wall.t_start_grid).abs() <= 0.10 * wall.t_start_grid,
+        "{wall:?}"
+    );
+}

@@ -71,10 +71,39 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     }
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    // 3 scenarios × 5 runs × 3 methods (NeuroHJR, the network alone, HJR), plus, for Table III
-    // on each scenario, 2 extra sensor radii × 5 runs × (NeuroHJR, HJR) and NeuroHJR with the
-    // other switching rule at the 3 radii × 5 runs.
-    assert_eq!(report.runs.len(), 3 * 5 * 3 + 3 * (2 * 5 * 2 + 3 * 5));
+    // 3 scenarios × 5 runs × 5 methods (NeuroHJR, the network alone, HJR, NeuroHJR-T with and
+    // without the check), plus, for Table III on each scenario, 2 extra sensor radii × 5 runs ×
+    // (NeuroHJR, HJR, NeuroHJR-T alone) and NeuroHJR with the other switching rule at the 3
+    // radii × 5 runs.
+    assert_eq!(report.runs.len(), 3 * 5 * 5 + 3 * (2 * 5 * 3 + 3 * 5));
+    // NeuroHJR-T: a network, an accuracy row and two verification rows per built-in.
+    use neurohjr::pinn::ValueKind;
+    assert_eq!(report.training.len(), 6);
+    assert_eq!(
+        report
+            .training
+            .iter()
+            .filter(|t| t.kind == ValueKind::Reach)
+            .count(),
+        3
+    );
+    assert_eq!(report.reach_accuracy.len(), 3);
+    for a in &report.reach_accuracy {
+        assert!(a.compared > 1000, "{a:?}");
+        assert!(
+            a.median_error_s.is_finite() && a.t_start_grid.is_finite(),
+            "{a:?}"
+        );
+        assert!(a.t_start_nn >= 0.0, "{a:?}");
+    }
+    assert_eq!(
+        report
+            .verification
+            .iter()
+            .filter(|v| v.kind == ValueKind::Reach)
+            .count(),
+        6
+    );
     // Table III: every scenario, both rules, the three radii.
     let t3 = parse_csv(&std::fs::read_to_string(dir.join("table3.csv")).unwrap());
     assert_eq!(t3.len(), 1 + 3 * 2 * 3);
@@ -89,7 +118,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     }
     // The safety table's counts agree with the per-run records.
     let safety = parse_csv(&std::fs::read_to_string(dir.join("safety.csv")).unwrap());
-    assert_eq!(safety.len(), 1 + 9);
+    assert_eq!(safety.len(), 1 + 3 * 5);
     for row in &safety[1..] {
         let runs: Vec<_> = report
             .runs
@@ -126,17 +155,26 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         assert_eq!(
             row[7],
             runs.iter()
+                .filter(|r| r.metrics.reason == Some(neurohjr::sim::Reason::Stalled))
+                .count()
+                .to_string()
+        );
+        assert_eq!(
+            row[8],
+            runs.iter()
                 .filter(|r| r.metrics.left_world)
                 .count()
                 .to_string()
         );
     }
-    assert_eq!(safety[0][7], "left the world");
+    assert_eq!(safety[0][7], "stalled");
+    assert_eq!(safety[0][8], "left the world");
     for name in [
         "table1",
         "table2",
         "table3",
         "accuracy",
+        "reach_accuracy",
         "verification",
         "training",
     ] {
@@ -151,8 +189,9 @@ fn reproduce_quick_writes_complete_consistent_tables() {
             assert!(c.parse::<f64>().unwrap().is_finite(), "{c}");
         }
     }
-    // Verification with the check off and on, per scenario; the check never fires when off.
-    assert_eq!(report.verification.len(), 2 * 3);
+    // Verification with the check off and on, per scenario and network (NeuroHJR, NeuroHJR-T);
+    // the check never fires when off.
+    assert_eq!(report.verification.len(), 2 * 3 * 2);
     for v in &report.verification {
         assert!(v.safety_check || v.vetoed_steps == 0);
         assert_eq!(v.k, 200);
@@ -284,8 +323,9 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
         runs
     };
     assert_eq!(modelled(&a), modelled(&b));
-    // 3 scenarios × 2 runs × 3 methods, and NeuroHJR with the other switching rule.
-    assert_eq!(a.runs.len(), 3 * 2 * 3 + 3 * 2);
+    // 3 scenarios × 2 runs × 5 methods (NeuroHJR with and without the check, HJR, NeuroHJR-T
+    // with and without it), and NeuroHJR with the other switching rule.
+    assert_eq!(a.runs.len(), 3 * 2 * 5 + 3 * 2);
     // Twice the constants: the same paths, twice the hold time of every run.
     let mut cfg2 = cfg.clone();
     cfg2.calibration.grid_s_per_unit *= 2.0;
@@ -328,7 +368,8 @@ fn table_three_covers_random_worlds_and_both_switching_rules() {
             .iter()
             .all(|a| a.scenario.starts_with("scenario-"))
     );
-    assert_eq!(r.training.len(), 4, "its network's training is reported");
+    // Three paper networks, the random world's, and NeuroHJR-T on the built-ins only.
+    assert_eq!(r.training.len(), 7, "its network's training is reported");
     let random: Vec<_> = r.runs.iter().filter(|x| x.scenario == "random-5").collect();
     // 2 radii × (NeuroHJR verge, HJR, NeuroHJR sense), one run each.
     assert_eq!(random.len(), 2 * 3);

@@ -398,6 +398,7 @@ fn the_monte_carlo_panel_runs_report_s_monte_carlo() {
             "scenario-3",
             &s,
             None,
+            None,
             &cfg,
             5.0,
             Default::default(),

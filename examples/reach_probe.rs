@@ -1,0 +1,147 @@
+//! Trains a NeuroHJR-T network (`reach` preset) on one world and prints its accuracy against the
+//! sweep solver and its routes alone: `cargo run --release --example reach_probe -- wall`.
+//!
+//! The world is a built-in (`scenario-1` …) or a hard world (`wall`, `u-trap`, `dense-30`,
+//! `goal-cluster`) or `random-<seed>` (10 discs in the built-ins' corridor). Environment overrides for experiments: `EPOCHS`, `LR`, `LREND` (0: constant),
+//! `REFRESH`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `LOOK` (lookahead s), `DIP` (dip
+//! tolerance s); `SAVE=FILE` writes the weights, `LOAD=FILE` skips training; `MAP=1` prints the
+//! mean signed error T_nn − T_sweep over 5 m blocks (top row: the top of the world).
+
+use neurohjr::Scenario;
+use neurohjr::dynamics::unsafe_distance;
+use neurohjr::hjr;
+use neurohjr::pinn::{
+    Engage, PinnWeights, Preset, ReachController, ReachControllerSettings, TrainConfig, Trainer,
+};
+use neurohjr::sim::{RolloutConfig, rollout};
+use std::time::Instant;
+
+fn env(k: &str) -> Option<f64> {
+    std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok())
+}
+
+fn main() -> Result<(), String> {
+    let name = std::env::args().nth(1).unwrap_or_else(|| "wall".into());
+    let s = match name
+        .strip_prefix("random-")
+        .and_then(|k| k.parse::<u64>().ok())
+    {
+        Some(seed) => Scenario::random(seed, 10, neurohjr::scenario::Placement::Corridor(7.0)),
+        None => Scenario::builtin(&name).or_else(|_| Scenario::hard(&name)),
+    }
+    .map_err(|e| e.to_string())?;
+    let mut cfg = TrainConfig::preset(Preset::Reach);
+    if let Some(v) = env("EPOCHS") {
+        cfg.epochs = v as usize;
+    }
+    if let Some(v) = env("LR") {
+        cfg.lr = v;
+    }
+    if let Some(v) = env("LREND") {
+        cfg.lr_end = (v > 0.0).then_some(v);
+    }
+    if let Some(v) = env("REFRESH") {
+        cfg.reach.refresh = v as usize;
+    }
+    if let Some(v) = env("FLOOR") {
+        cfg.reach.floor = v;
+    }
+    if let Some(v) = env("MARGIN") {
+        cfg.reach.margin = v;
+    }
+    if let Some(v) = env("GAIN") {
+        cfg.model.first_gain = v;
+    }
+    if let Some(v) = env("BATCH") {
+        cfg.batch = Some(v as usize);
+    }
+    if let Some(v) = env("NC") {
+        cfg.sampling.n_collocation = v as usize;
+    }
+    if let Some(v) = env("NB") {
+        cfg.sampling.n_boundary = v as usize;
+    }
+    let clock = Instant::now();
+    let w = match std::env::var("LOAD") {
+        Ok(f) => PinnWeights::from_json(&std::fs::read_to_string(f).map_err(|e| e.to_string())?)
+            .map_err(|e| e.to_string())?,
+        Err(_) => {
+            let mut t = Trainer::new(&s, cfg, None).map_err(|e| e.to_string())?;
+            t.train(cfg.epochs.div_ceil(5).max(1), &mut |r| {
+                eprintln!(
+                    "epoch {} fit {:.3} s² mean T {:.2} s ({:.1} s)",
+                    r.epoch,
+                    r.loss.pde,
+                    r.loss.value,
+                    clock.elapsed().as_secs_f64()
+                );
+                true
+            });
+            t.weights().map_err(|e| e.to_string())?
+        }
+    };
+    let train_s = clock.elapsed().as_secs_f64();
+    if let Ok(f) = std::env::var("SAVE") {
+        std::fs::write(f, w.to_json()).map_err(|e| e.to_string())?;
+    }
+    let acc = neurohjr::report::reach_accuracy(&name, &s, &w, 181);
+    if env("MAP").is_some() {
+        let grid = hjr::solve(&s, &hjr::SolveSettings::new(hjr::Method::Sweep, 181))
+            .map_err(|e| e.to_string())?;
+        let (tn, _) = w.field(&grid.grid);
+        let rd = s.unsafe_radius();
+        let blocks = (s.world[0].max(s.world[1]) / 5.0).ceil() as usize;
+        for bj in (0..blocks).rev() {
+            let mut line = String::new();
+            for bi in 0..blocks {
+                let (mut e, mut n) = (0.0, 0);
+                for j in 0..grid.grid.ny {
+                    for i in 0..grid.grid.nx {
+                        let p = grid.grid.node(i, j);
+                        let k = grid.grid.idx(i, j);
+                        if (p[0] / 5.0) as usize == bi
+                            && (p[1] / 5.0) as usize == bj
+                            && unsafe_distance(p, &s.obstacles, rd) >= 0.5
+                            && grid.values[k].is_finite()
+                        {
+                            e += tn[k] - grid.values[k];
+                            n += 1;
+                        }
+                    }
+                }
+                line += &format!("{:>6.1}", if n > 0 { e / n as f64 } else { f64::NAN });
+            }
+            println!("{line}");
+        }
+    }
+    let mut runs = String::new();
+    for engage in [Engage::Start, Engage::Sensed] {
+        let mut st = ReachControllerSettings {
+            engage,
+            safety_check: false,
+            ..Default::default()
+        };
+        if let Some(v) = env("LOOK") {
+            st.policy.lookahead = v;
+        }
+        if let Some(v) = env("DIP") {
+            st.policy.dip_tolerance = v;
+        }
+        let mut c = ReachController::new(w.clone(), st, Default::default());
+        let m = rollout(&s, s.start, None, &mut c, &RolloutConfig::default()).metrics;
+        runs += &format!(
+            " | alone, engaged {}: reached={} time={:.1} s ratio={:.3} violated={} min_clearance={:.3}",
+            engage.name(),
+            m.reached,
+            m.time_s,
+            m.time_s / acc.t_start_grid,
+            m.violated,
+            m.min_clearance_m
+        );
+    }
+    println!(
+        "{name}: train {train_s:.1} s | median {:.3} p95 {:.3} max {:.2} s | T(start) nn {:.2} sweep {:.2}{runs}",
+        acc.median_error_s, acc.p95_error_s, acc.max_error_s, acc.t_start_nn, acc.t_start_grid
+    );
+    Ok(())
+}

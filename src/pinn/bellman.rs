@@ -1,0 +1,341 @@
+//! NeuroHJR-T's targets: the Bellman principle of the minimum-time HJB, T(x) = min over
+//! straight box moves of [time of the move + T(end)], evaluated on a frozen copy of the network
+//! with the world's geometry (unsafe discs as a slow region, the world edge as a wall, the goal
+//! disc as T = 0). No grid value enters.
+
+use super::reach::{ReachSettings, time_from_raw};
+use crate::dynamics::chebyshev_time_to_disc;
+use crate::scenario::{Point, Scenario};
+use serde::{Deserialize, Serialize};
+
+/// A batch evaluator of the frozen network's raw value-head output at points.
+pub type RawEval<'a> = dyn Fn(&[[f32; 2]]) -> Vec<f32> + 'a;
+
+/// Move lengths of the candidates, in seconds at full speed.
+pub const MOVE_SECONDS: [f64; 3] = [1.0, 3.0, 9.0];
+
+/// Directions of the candidates: the unit box's 4 vertices and 4 edge midpoints (|u|∞ = 1).
+/// Under box control any displacement is an axis move and a diagonal one at the same time as the
+/// straight move, so these 8 lose nothing in free space.
+pub fn move_directions() -> Vec<Point> {
+    let mut v = Vec::with_capacity(8);
+    for k in 0..8 {
+        let a = std::f64::consts::TAU * k as f64 / 8.0;
+        let (c, s) = (a.cos(), a.sin());
+        let m = c.abs().max(s.abs());
+        v.push([c / m, s / m]);
+    }
+    v
+}
+
+/// The world's geometry as the targets see it.
+#[derive(Debug, Clone)]
+pub struct Geometry {
+    /// World size.
+    pub world: Point,
+    /// Goal centre.
+    pub goal: Point,
+    /// Goal radius.
+    pub goal_radius: f64,
+    /// Obstacle centres.
+    pub obstacles: Vec<Point>,
+    /// Radius of the slow region: R_d + margin.
+    pub slow_radius: f64,
+    /// Speed fraction inside it.
+    pub floor: f64,
+    /// Control bound.
+    pub u_max: f64,
+}
+
+/// The geometric barrier NeuroHJR-T's time carries inside the slow region (the unsafe discs
+/// grown by the margin): B(x) = slope · max(0, margin − l(x)), slope = (1/floor − 1)/u_max s/m,
+/// the extra time the slow ground costs to leave. The network learns T − B, which is smooth
+/// where T itself climbs steeply, and the policy follows T = T_learned + B (as the grid's T is
+/// ∞ inside the unsafe discs). Zero outside the slow region.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Barrier {
+    /// Obstacle centres.
+    pub obstacles: Vec<Point>,
+    /// Radius of the slow region, m.
+    pub slow_radius: f64,
+    /// s per m of depth.
+    pub slope: f64,
+}
+
+impl Barrier {
+    /// B and ∇B at `p`.
+    pub fn value_grad(&self, p: Point) -> (f64, Point) {
+        let (l, g) = crate::dynamics::unsafe_distance_grad(p, &self.obstacles, self.slow_radius);
+        if l >= 0.0 {
+            (0.0, [0.0, 0.0])
+        } else {
+            (-l * self.slope, [-g[0] * self.slope, -g[1] * self.slope])
+        }
+    }
+
+    /// B at `p`.
+    pub fn value(&self, p: Point) -> f64 {
+        let l = crate::dynamics::unsafe_distance(p, &self.obstacles, self.slow_radius);
+        (-l).max(0.0) * self.slope
+    }
+
+    /// Whether the barrier is well formed (finite, non-negative).
+    pub fn is_valid(&self) -> bool {
+        self.slow_radius.is_finite()
+            && self.slow_radius >= 0.0
+            && self.slope.is_finite()
+            && self.slope >= 0.0
+            && self.obstacles.iter().flatten().all(|c| c.is_finite())
+    }
+}
+
+impl Geometry {
+    /// The barrier of this geometry.
+    pub fn barrier(&self) -> Barrier {
+        Barrier {
+            obstacles: self.obstacles.clone(),
+            slow_radius: self.slow_radius,
+            slope: (1.0 / self.floor - 1.0) / self.u_max,
+        }
+    }
+
+    /// The geometry of `s` under `w`'s speed field.
+    pub fn new(s: &Scenario, w: &ReachSettings, u_max: f64) -> Self {
+        Self {
+            world: s.world,
+            goal: s.goal,
+            goal_radius: s.goal_radius,
+            obstacles: s.obstacles.clone(),
+            slow_radius: s.unsafe_radius() + w.margin,
+            floor: w.floor,
+            u_max,
+        }
+    }
+
+    /// Fraction of the segment a→b inside the slow discs (their chords summed, at most 1).
+    pub fn slow_fraction(&self, a: Point, b: Point) -> f64 {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let dd = d[0] * d[0] + d[1] * d[1];
+        if dd <= 0.0 {
+            return 0.0;
+        }
+        let r2 = self.slow_radius * self.slow_radius;
+        let mut f = 0.0;
+        for o in &self.obstacles {
+            let m = [a[0] - o[0], a[1] - o[1]];
+            let bq = m[0] * d[0] + m[1] * d[1];
+            let c = m[0] * m[0] + m[1] * m[1] - r2;
+            let disc = bq * bq - dd * c;
+            if disc <= 0.0 {
+                continue;
+            }
+            let sq = disc.sqrt();
+            let t1 = ((-bq - sq) / dd).max(0.0);
+            let t2 = ((-bq + sq) / dd).min(1.0);
+            if t2 > t1 {
+                f += t2 - t1;
+            }
+        }
+        f.min(1.0)
+    }
+
+    /// Where along a→b (a fraction) the segment first enters the goal disc, if it does.
+    pub fn goal_entry(&self, a: Point, b: Point) -> Option<f64> {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let m = [a[0] - self.goal[0], a[1] - self.goal[1]];
+        let c = m[0] * m[0] + m[1] * m[1] - self.goal_radius * self.goal_radius;
+        if c <= 0.0 {
+            return Some(0.0);
+        }
+        let dd = d[0] * d[0] + d[1] * d[1];
+        if dd <= 0.0 {
+            return None;
+        }
+        let bq = m[0] * d[0] + m[1] * d[1];
+        let disc = bq * bq - dd * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let t = (-bq - disc.sqrt()) / dd;
+        (0.0..=1.0).contains(&t).then_some(t)
+    }
+
+    /// The upper bound value iteration starts from: 4·(W + H)/u_max.
+    pub fn cap(&self) -> f64 {
+        4.0 * (self.world[0] + self.world[1]) / self.u_max
+    }
+
+    fn inside(&self, p: Point) -> bool {
+        p[0] >= 0.0 && p[1] >= 0.0 && p[0] <= self.world[0] && p[1] <= self.world[1]
+    }
+
+    /// Time of the straight move a→b taking `secs` at full speed, with the slow region's share
+    /// at its speed; `None` when b leaves the world.
+    fn move_time(&self, a: Point, b: Point, secs: f64) -> Option<f64> {
+        if !self.inside(b) {
+            return None;
+        }
+        let f = self.slow_fraction(a, b);
+        Some(secs * ((1.0 - f) + f / self.floor))
+    }
+}
+
+/// One point's candidate moves: the cost of each, and the end point whose T the frozen network
+/// supplies (`None`: the move reaches the goal, no T to add).
+pub fn candidates(g: &Geometry, x: Point, dirs: &[Point], out: &mut Vec<(f64, Option<Point>)>) {
+    out.clear();
+    // Straight at the goal centre: the box time to the disc along the segment.
+    let d = [g.goal[0] - x[0], g.goal[1] - x[1]];
+    let linf = d[0].abs().max(d[1].abs());
+    if let Some(t) = g.goal_entry(x, g.goal) {
+        let end = [x[0] + t * d[0], x[1] + t * d[1]];
+        let secs = t * linf / g.u_max;
+        if let Some(c) = g.move_time(x, end, secs) {
+            out.push((c, None));
+        }
+    }
+    // The two box-optimal elbows at the goal centre (diagonal then axis, axis then diagonal),
+    // each of time T₀ when free of the slow region.
+    let (ax, ay) = (d[0].abs(), d[1].abs());
+    let (sx, sy) = (d[0].signum(), d[1].signum());
+    let m = ax.min(ay);
+    let diag = [sx * m, sy * m];
+    let axis = [d[0] - diag[0], d[1] - diag[1]];
+    let t0 = chebyshev_time_to_disc(x, g.goal, g.goal_radius, g.u_max);
+    for (first, _second) in [(diag, axis), (axis, diag)] {
+        let mid = [x[0] + first[0], x[1] + first[1]];
+        if g.slow_fraction(x, mid) == 0.0 && g.slow_fraction(mid, g.goal) == 0.0 {
+            out.push((t0, None));
+            break;
+        }
+    }
+    for u in dirs {
+        for &h in &MOVE_SECONDS {
+            let step = h * g.u_max;
+            let b = [x[0] + step * u[0], x[1] + step * u[1]];
+            if let Some(t) = g.goal_entry(x, b) {
+                let end = [x[0] + t * step * u[0], x[1] + t * step * u[1]];
+                if let Some(c) = g.move_time(x, end, t * h) {
+                    out.push((c, None));
+                }
+                continue;
+            }
+            if let Some(c) = g.move_time(x, b, h) {
+                out.push((c, Some(b)));
+            }
+        }
+    }
+}
+
+/// T at `points` by the frozen network's raw outputs `raw(points)` (a batch evaluator) plus the
+/// barrier, or, when there is no network yet, the cap [`Geometry::cap`] everywhere: value
+/// iteration from above carries the exact value outwards from the goal one move per refresh,
+/// where from below (T₀) it creeps up by the local deficit and leaves a wall tunnelled.
+fn frozen_times(
+    g: &Geometry,
+    barrier: &Barrier,
+    points: &[[f32; 2]],
+    raw: Option<&RawEval<'_>>,
+) -> Vec<f64> {
+    let b = |p: &[f32; 2]| barrier.value([f64::from(p[0]), f64::from(p[1])]);
+    let t0 = |p: &[f32; 2]| {
+        chebyshev_time_to_disc(
+            [f64::from(p[0]), f64::from(p[1])],
+            g.goal,
+            g.goal_radius,
+            g.u_max,
+        )
+    };
+    match raw {
+        Some(f) => {
+            let v = f(points);
+            points
+                .iter()
+                .zip(v)
+                .map(|(p, r)| time_from_raw(t0(p), f64::from(r)) + b(p))
+                .collect()
+        }
+        None => points.iter().map(|_| g.cap()).collect(),
+    }
+}
+
+/// The Bellman targets of the learned part at `points`: min over the candidate moves of
+/// [cost + T_frozen(end)] less the barrier at the point, never below T₀ (the obstacle-free
+/// time, a lower bound of the truth).
+pub fn targets(g: &Geometry, points: &[[f32; 2]], raw: Option<&RawEval<'_>>) -> Vec<f32> {
+    let dirs = move_directions();
+    let mut per_point: Vec<Vec<(f64, Option<Point>)>> = Vec::with_capacity(points.len());
+    let mut ends: Vec<[f32; 2]> = Vec::new();
+    let mut buf = Vec::new();
+    for p in points {
+        let x = [f64::from(p[0]), f64::from(p[1])];
+        candidates(g, x, &dirs, &mut buf);
+        for (_, e) in &buf {
+            if let Some(e) = e {
+                ends.push([e[0] as f32, e[1] as f32]);
+            }
+        }
+        per_point.push(buf.clone());
+    }
+    let barrier = g.barrier();
+    let t_end = frozen_times(g, &barrier, &ends, raw);
+    let mut k = 0;
+    let mut out = Vec::with_capacity(points.len());
+    for (p, cands) in points.iter().zip(&per_point) {
+        let x = [f64::from(p[0]), f64::from(p[1])];
+        let t0 = chebyshev_time_to_disc(x, g.goal, g.goal_radius, g.u_max);
+        let mut best = f64::INFINITY;
+        for (c, e) in cands {
+            let v = match e {
+                Some(_) => {
+                    let t = c + t_end[k];
+                    k += 1;
+                    t
+                }
+                None => *c,
+            };
+            best = best.min(v);
+        }
+        out.push((best - barrier.value(x)).max(t0) as f32);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geometry(obstacles: Vec<Point>) -> Geometry {
+        Geometry {
+            world: [45.0, 45.0],
+            goal: [40.0, 40.0],
+            goal_radius: 0.5,
+            obstacles,
+            slow_radius: 3.0,
+            floor: 0.1,
+            u_max: 1.0,
+        }
+    }
+
+    #[test]
+    fn free_space_targets_of_t0_are_t0() {
+        // T₀ is a fixed point of the Bellman operator without obstacles (up to the straight
+        // move at the centre, which may be a little longer off the axes and diagonals).
+        let g = geometry(vec![]);
+        let pts: Vec<[f32; 2]> = vec![[1.0, 1.0], [10.0, 30.0], [44.0, 2.0], [39.0, 40.0]];
+        let t = targets(&g, &pts, None);
+        for (p, t) in pts.iter().zip(t) {
+            let t0 = chebyshev_time_to_disc([f64::from(p[0]), f64::from(p[1])], g.goal, 0.5, 1.0);
+            assert!((f64::from(t) - t0).abs() < 1e-4, "{p:?}: {t} vs {t0}");
+        }
+    }
+
+    #[test]
+    fn slow_fraction_of_a_chord() {
+        let g = geometry(vec![[10.0, 0.0]]);
+        // A segment through the disc's centre along x from 0 to 20: chord 6 of length 20.
+        let f = g.slow_fraction([0.0, 0.0], [20.0, 0.0]);
+        assert!((f - 0.3).abs() < 1e-12);
+        assert_eq!(g.slow_fraction([0.0, 5.0], [20.0, 5.0]), 0.0);
+    }
+}

@@ -3,7 +3,8 @@
 use clap::{Parser, Subcommand};
 use neurohjr::hjr::{self, Method, SolveSettings};
 use neurohjr::pinn::{
-    Engage, PinnWeights, Preset, SwitchRule, TrainConfig, Trainer, network_controller,
+    Engage, NeuroHjrSettings, PinnWeights, Preset, SwitchRule, TrainConfig, Trainer,
+    network_controller,
 };
 use neurohjr::report::{LatencyMode, ReproduceConfig};
 use neurohjr::scenario::{Placement, Scenario};
@@ -532,7 +533,12 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                         }
                     };
                     // By the model's kind: the paper's switching controller or NeuroHJR-T.
-                    network_controller(&w, !no_safety_check, switch, engage)
+                    let settings = NeuroHjrSettings {
+                        safety_check: !no_safety_check,
+                        switch,
+                        ..NeuroHjrSettings::default()
+                    };
+                    network_controller(&w, settings, engage, cfg.dynamics)
                 }
             };
             let rec = rollout(&s, s.start, None, ctrl.as_mut(), &cfg);

@@ -155,11 +155,8 @@ impl NeuroHjrApp {
                 Layer::VTrue => (f.v_true.clone(), f.n),
                 Layer::TError => match &f.grid_t {
                     Some((_, g)) => {
-                        let world = [
-                            g.grid.hx * (g.grid.nx - 1) as f64,
-                            g.grid.hy * (g.grid.ny - 1) as f64,
-                        ];
-                        let grid = Grid::new(world, f.n);
+                        // The nodes of V_nn's field (as in `Fields::update`).
+                        let grid = Grid::new(self.state.scenario.world, f.n);
                         let mut e = Vec::with_capacity(f.v_net.len());
                         for j in 0..grid.ny {
                             for i in 0..grid.nx {

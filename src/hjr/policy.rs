@@ -13,7 +13,7 @@ pub struct PolicySettings {
     pub dead_band: f64,
     /// How far ahead a command is judged, s: the descent check and the fallback compare T at
     /// p + max(Δt, lookahead)·u. Default 0 (one step, the grid policy). A learned T has small
-    /// dips that a one-step judgement takes for minima; NeuroHJR-T judges over 1 s.
+    /// dips that a one-step judgement takes for minima; NeuroHJR-T judges over 2 s.
     pub lookahead: f64,
     /// With a lookahead: how far T may rise along the way (probed every 0.25 s) for a command
     /// still to count as lowering T, s. Dips of a learned T are smaller; a barrier climbs far

@@ -114,55 +114,32 @@ impl Geometry {
 
     /// Fraction of the segment a→b inside the slow discs (their chords summed, at most 1).
     pub fn slow_fraction(&self, a: Point, b: Point) -> f64 {
-        let d = [b[0] - a[0], b[1] - a[1]];
-        let dd = d[0] * d[0] + d[1] * d[1];
-        if dd <= 0.0 {
-            return 0.0;
-        }
-        let r2 = self.slow_radius * self.slow_radius;
-        let mut f = 0.0;
-        for o in &self.obstacles {
-            let m = [a[0] - o[0], a[1] - o[1]];
-            let bq = m[0] * d[0] + m[1] * d[1];
-            let c = m[0] * m[0] + m[1] * m[1] - r2;
-            let disc = bq * bq - dd * c;
-            if disc <= 0.0 {
-                continue;
-            }
-            let sq = disc.sqrt();
-            let t1 = ((-bq - sq) / dd).max(0.0);
-            let t2 = ((-bq + sq) / dd).min(1.0);
-            if t2 > t1 {
-                f += t2 - t1;
-            }
-        }
+        let f: f64 = self
+            .obstacles
+            .iter()
+            .filter_map(|o| line_circle(a, b, *o, self.slow_radius))
+            .map(|(t1, t2)| (t2.min(1.0) - t1.max(0.0)).max(0.0))
+            .sum();
         f.min(1.0)
     }
 
     /// Where along a→b (a fraction) the segment first enters the goal disc, if it does.
     pub fn goal_entry(&self, a: Point, b: Point) -> Option<f64> {
-        let d = [b[0] - a[0], b[1] - a[1]];
-        let m = [a[0] - self.goal[0], a[1] - self.goal[1]];
-        let c = m[0] * m[0] + m[1] * m[1] - self.goal_radius * self.goal_radius;
-        if c <= 0.0 {
+        if crate::scenario::dist(a, self.goal) <= self.goal_radius {
             return Some(0.0);
         }
-        let dd = d[0] * d[0] + d[1] * d[1];
-        if dd <= 0.0 {
-            return None;
-        }
-        let bq = m[0] * d[0] + m[1] * d[1];
-        let disc = bq * bq - dd * c;
-        if disc < 0.0 {
-            return None;
-        }
-        let t = (-bq - disc.sqrt()) / dd;
+        let (t, _) = line_circle(a, b, self.goal, self.goal_radius)?;
         (0.0..=1.0).contains(&t).then_some(t)
     }
 
     /// The upper bound value iteration starts from: 4·(W + H)/u_max.
     pub fn cap(&self) -> f64 {
-        4.0 * (self.world[0] + self.world[1]) / self.u_max
+        8.0 * self.t_scale()
+    }
+
+    /// The world's time scale (W + H)/(2·u_max): the fit is mean((T − T*)²)/T_scale.
+    pub fn t_scale(&self) -> f64 {
+        (self.world[0] + self.world[1]) / (2.0 * self.u_max)
     }
 
     fn inside(&self, p: Point) -> bool {
@@ -178,6 +155,24 @@ impl Geometry {
         let f = self.slow_fraction(a, b);
         Some(secs * ((1.0 - f) + f / self.floor))
     }
+}
+
+/// Where the line a + t·(b − a) meets the circle (`centre`, `r`): the parameters t₁ ≤ t₂, or
+/// `None` when it misses it (or a = b).
+fn line_circle(a: Point, b: Point, centre: Point, r: f64) -> Option<(f64, f64)> {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let dd = d[0] * d[0] + d[1] * d[1];
+    if dd <= 0.0 {
+        return None;
+    }
+    let m = [a[0] - centre[0], a[1] - centre[1]];
+    let bq = m[0] * d[0] + m[1] * d[1];
+    let disc = bq * bq - dd * (m[0] * m[0] + m[1] * m[1] - r * r);
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    Some(((-bq - sq) / dd, (-bq + sq) / dd))
 }
 
 /// One point's candidate moves: the cost of each, and the end point whose T the frozen network
@@ -202,7 +197,7 @@ pub fn candidates(g: &Geometry, x: Point, dirs: &[Point], out: &mut Vec<(f64, Op
     let diag = [sx * m, sy * m];
     let axis = [d[0] - diag[0], d[1] - diag[1]];
     let t0 = chebyshev_time_to_disc(x, g.goal, g.goal_radius, g.u_max);
-    for (first, _second) in [(diag, axis), (axis, diag)] {
+    for first in [diag, axis] {
         let mid = [x[0] + first[0], x[1] + first[1]];
         if g.slow_fraction(x, mid) == 0.0 && g.slow_fraction(mid, g.goal) == 0.0 {
             out.push((t0, None));

@@ -356,7 +356,6 @@ pub struct ReachController {
     pub settings: ReachControllerSettings,
     /// Vehicle model.
     pub dynamics: BoxDynamics,
-    engaged: bool,
     /// The last [`STALL_STEPS`] positions, for the stall check.
     recent: std::collections::VecDeque<Point>,
 }
@@ -380,7 +379,6 @@ impl ReachController {
             weights,
             settings,
             dynamics,
-            engaged: false,
             recent: std::collections::VecDeque::with_capacity(STALL_STEPS + 1),
         }
     }
@@ -391,7 +389,6 @@ impl Controller for ReachController {
         "neurohjr-t"
     }
     fn reset(&mut self) {
-        self.engaged = false;
         self.recent.clear();
     }
     fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
@@ -407,13 +404,13 @@ impl Controller for ReachController {
                 .all(|q| (q[0] - p[0]).hypot(q[1] - p[1]) < STALL_RADIUS);
         let known = &obs.map.obstacles;
         let rd = obs.map.unsafe_radius();
-        self.engaged = match self.settings.engage {
+        let engaged = match self.settings.engage {
             Engage::Start => true,
             Engage::Sensed => {
                 segment_unsafe_distance(p, obs.map.goal, known, rd) < self.settings.switch_margin
             }
         };
-        if !self.engaged {
+        if !engaged {
             return ControlOutput::simple(
                 straight_control(p, obs.map.goal, &self.dynamics),
                 Mode::Straight,
@@ -442,34 +439,28 @@ impl Controller for ReachController {
     }
 }
 
-/// The controller a network drives, by its kind: [`NeuroHjrController`] (switching by `switch`)
-/// for the safety value, [`ReachController`] (engaged by `engage`) for NeuroHJR-T; the safety
-/// check on or off. The CLI, the Monte Carlo and the verification build network controllers
-/// here.
+/// The controller a network drives, by its kind: [`NeuroHjrController`] with `settings` for the
+/// safety value, [`ReachController`] (engaged by `engage`, with the safety check of `settings`)
+/// for NeuroHJR-T. The CLI, the worker, the Monte Carlo and the verification build network
+/// controllers here.
 pub fn network_controller(
     w: &PinnWeights,
-    safety_check: bool,
-    switch: SwitchRule,
+    settings: NeuroHjrSettings,
     engage: Engage,
+    dynamics: BoxDynamics,
 ) -> Box<dyn Controller + Send> {
     match w.config.kind {
-        super::ValueKind::Safety => Box::new(NeuroHjrController::new(
-            w.clone(),
-            NeuroHjrSettings {
-                safety_check,
-                switch,
-                ..NeuroHjrSettings::default()
-            },
-            BoxDynamics::default(),
-        )),
+        super::ValueKind::Safety => {
+            Box::new(NeuroHjrController::new(w.clone(), settings, dynamics))
+        }
         super::ValueKind::Reach => Box::new(ReachController::new(
             w.clone(),
             ReachControllerSettings {
-                safety_check,
+                safety_check: settings.safety_check,
                 engage,
                 ..ReachControllerSettings::default()
             },
-            BoxDynamics::default(),
+            dynamics,
         )),
     }
 }

@@ -50,13 +50,8 @@ pub struct Samples {
     pub r_goal: Vec<[f32; 2]>,
     /// Centre of the nearest obstacle (far away when there is none).
     pub nearest: Vec<[f32; 2]>,
-    /// T₀, the obstacle-free time to the goal disc (NeuroHJR-T's factor), s.
+    /// T₀, the obstacle-free time to the goal disc at u_max 1 (NeuroHJR-T's factor), s.
     pub t0: Vec<f32>,
-    /// ∇T₀.
-    pub t0_grad: Vec<[f32; 2]>,
-    /// l, the signed distance to the unsafe set (negative inside a disc; large without
-    /// obstacles), m.
-    pub clearance: Vec<f32>,
 }
 
 impl Samples {
@@ -132,11 +127,8 @@ pub fn sample(s: &Scenario, cfg: &SamplingConfig, seed: u64) -> Samples {
             .copied()
             .unwrap_or([1e4, 1e4]);
         out.nearest.push([near[0] as f32, near[1] as f32]);
-        let (t0, g0) = super::reach::t0_with_grad(p, s.goal, s.goal_radius, 1.0);
-        out.t0.push(t0 as f32);
-        out.t0_grad.push([g0[0] as f32, g0[1] as f32]);
-        out.clearance
-            .push(unsafe_distance(p, &s.obstacles, rd).min(1e4) as f32);
+        out.t0
+            .push(crate::dynamics::chebyshev_time_to_disc(p, s.goal, s.goal_radius, 1.0) as f32);
     }
     out
 }

@@ -243,7 +243,6 @@ pub struct Trainer {
     n: usize,
     rng: ChaCha8Rng,
     unsafe_radius: f64,
-    t_scale: f64,
     geometry: Geometry,
     points_host: Vec<[f32; 2]>,
     refreshed_at: Option<usize>,
@@ -283,11 +282,6 @@ fn upload(s: &Samples, u_max: f64, device: &Device) -> Batch {
         r_goal: to_tensor(&s.r_goal, device),
         nearest: to_tensor(&s.nearest, device),
     }
-}
-
-/// NeuroHJR-T's time scale (W + H)/(2·u_max): the fit is mean((T − T*)²)/T_scale.
-fn t_scale(s: &Scenario, u_max: f64) -> f64 {
-    (s.world[0] + s.world[1]) / (2.0 * u_max)
 }
 
 impl Trainer {
@@ -334,7 +328,6 @@ impl Trainer {
             data,
             rng: ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_add(2)),
             unsafe_radius: s.unsafe_radius(),
-            t_scale: t_scale(s, cfg.model.u_max),
             geometry: Geometry::new(s, &cfg.reach, cfg.model.u_max),
             points_host: samples.points.clone(),
             refreshed_at: None,
@@ -371,7 +364,6 @@ impl Trainer {
         self.scenario_hash = s.content_hash();
         self.cfg.model.goal = s.goal;
         self.cfg.model.goal_radius = s.goal_radius;
-        self.t_scale = t_scale(s, self.cfg.model.u_max);
     }
 
     /// Changes the learning rate from the next step on.
@@ -406,20 +398,7 @@ impl Trainer {
     /// before a fresh network's first refresh).
     fn refresh_targets(&mut self, model: &PinnModel) {
         let frozen = model.clone().valid();
-        let eval = |pts: &[[f32; 2]]| -> Vec<f32> {
-            let device = frozen.value.w.val().device();
-            let mut out = Vec::with_capacity(pts.len());
-            for chunk in pts.chunks(16_384) {
-                let flat: Vec<f32> = chunk.iter().flatten().copied().collect();
-                let p = Tensor::<2>::from_data(TensorData::new(flat, [chunk.len(), 2]), &device);
-                let v = frozen.forward(p, false).v.into_data();
-                // A read-back failure is not expected on the CPU; NaN targets are then skipped
-                // by the trainer's non-finite check.
-                let v = v.try_to_vec::<f32>().unwrap_or_default();
-                out.extend((0..chunk.len()).map(|k| v.get(k).copied().unwrap_or(f32::NAN)));
-            }
-            out
-        };
+        let eval = |pts: &[[f32; 2]]| frozen.values_at(pts).0;
         let raw: Option<&super::bellman::RawEval<'_>> = if self.refreshes == 0 {
             None
         } else {
@@ -482,7 +461,12 @@ impl Trainer {
                 ValueKind::Safety => {
                     losses(&model, &batch, &weights, self.unsafe_radius, self.cfg.dt)
                 }
-                ValueKind::Reach => reach_loss(&model, batch.p.clone(), &batch.reach, self.t_scale),
+                ValueKind::Reach => reach_loss(
+                    &model,
+                    batch.p.clone(),
+                    &batch.reach,
+                    self.geometry.t_scale(),
+                ),
             };
             let read = |t: Tensor<1>| f64::from(t.into_scalar::<f32>());
             let loss = LossComponents {

@@ -157,11 +157,7 @@ impl PinnWeights {
     /// [`crate::hjr::Grid::idx`]), by one batched forward pass on the CPU: what a heatmap frame
     /// and `neurohjr value` cost.
     pub fn field(&self, grid: &crate::hjr::Grid) -> (Vec<f64>, Vec<Point>) {
-        use burn::tensor::{Tensor, TensorData};
-        // In chunks, so that a fine grid needs no more memory than a coarse one.
-        const CHUNK: usize = 16_384;
-        let device = Device::flex();
-        let model = self.to_model(&device);
+        let model = self.to_model(&Device::flex());
         let nodes: Vec<[f32; 2]> = (0..grid.ny)
             .flat_map(|j| (0..grid.nx).map(move |i| (i, j)))
             .map(|(i, j)| {
@@ -169,25 +165,18 @@ impl PinnWeights {
                 [p[0] as f32, p[1] as f32]
             })
             .collect();
-        let mut v = Vec::with_capacity(nodes.len());
-        let mut u = Vec::with_capacity(nodes.len());
-        for chunk in nodes.chunks(CHUNK) {
-            let flat: Vec<f32> = chunk.iter().flatten().copied().collect();
-            let p = Tensor::<2>::from_data(TensorData::new(flat, [chunk.len(), 2]), &device);
-            let f = model.forward(p, false);
-            // A read-back failure is not expected on the CPU backend; NaN marks it rather than
-            // shortening the field.
-            let vs = f.v.into_data().try_to_vec::<f32>().unwrap_or_default();
-            let us = f.u.into_data().try_to_vec::<f32>().unwrap_or_default();
-            for (k, q) in chunk.iter().enumerate() {
-                let raw = vs.get(k).map_or(f64::NAN, |x| f64::from(*x));
-                v.push(self.value_from_raw([f64::from(q[0]), f64::from(q[1])], raw));
-                u.push(match (us.get(2 * k), us.get(2 * k + 1)) {
-                    (Some(a), Some(b)) => [f64::from(*a), f64::from(*b)],
-                    _ => [f64::NAN, f64::NAN],
-                });
-            }
-        }
+        let (vs, us) = model.values_at(&nodes);
+        let v = nodes
+            .iter()
+            .zip(&vs)
+            .map(|(q, raw)| {
+                self.value_from_raw([f64::from(q[0]), f64::from(q[1])], f64::from(*raw))
+            })
+            .collect();
+        let u = us
+            .chunks(2)
+            .map(|c| [f64::from(c[0]), f64::from(c[1])])
+            .collect();
         (v, u)
     }
 

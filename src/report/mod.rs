@@ -12,7 +12,8 @@ pub use tables::{Tables, tables};
 use crate::dynamics::unsafe_distance;
 use crate::hjr::{self, HjrPolicy, Method, PolicySettings, SolveSettings};
 use crate::pinn::{
-    Engage, PinnWeights, Preset, SwitchRule, TrainConfig, ValueKind, network_controller,
+    Engage, NeuroHjrSettings, PinnWeights, Preset, SwitchRule, TrainConfig, ValueKind,
+    network_controller,
 };
 use crate::scenario::{Point, Scenario};
 use crate::sim::{
@@ -588,7 +589,16 @@ pub fn monte_carlo_run(
                 cfg.calibration.grid_s_per_unit,
             ),
             (_, Some(net)) => (
-                network_controller(net, !method.is_alone(), switch, Engage::default()),
+                network_controller(
+                    net,
+                    NeuroHjrSettings {
+                        safety_check: !method.is_alone(),
+                        switch,
+                        ..NeuroHjrSettings::default()
+                    },
+                    Engage::default(),
+                    Default::default(),
+                ),
                 cfg.calibration.nn_s_per_eval,
             ),
             (_, None) => continue,
@@ -705,7 +715,12 @@ pub fn verify(
         }
     }
     let results = par_map(&starts, |p| {
-        let mut c = network_controller(w, safety_check, cfg.switch, Engage::default());
+        let settings = NeuroHjrSettings {
+            safety_check,
+            switch: cfg.switch,
+            ..NeuroHjrSettings::default()
+        };
+        let mut c = network_controller(w, settings, Engage::default(), Default::default());
         let rc = RolloutConfig {
             sensor_range: cfg.sensor_radius,
             ..Default::default()

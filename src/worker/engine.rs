@@ -6,10 +6,7 @@
 use super::protocol::{FromWorker, McRun, NetField, RunSettings, SweepRow, ToWorker, WorldSpec};
 use crate::dynamics::BoxDynamics;
 use crate::hjr::{self, Grid, Method, SolveSettings};
-use crate::pinn::{
-    NeuroHjrController, PinnWeights, ReachController, ReachControllerSettings, TrainConfig,
-    Trainer, ValueKind,
-};
+use crate::pinn::{Engage, PinnWeights, TrainConfig, Trainer, ValueKind, network_controller};
 use crate::report::{LatencyMode, McMethod, ReproduceConfig, monte_carlo_run, world_name};
 use crate::sim::{
     Controller, ControllerKind, HjrController, HjrControllerSettings, Latency, Rollout,
@@ -431,20 +428,10 @@ impl Engine {
     fn controller(&self, kind: ControllerKind) -> Option<Box<dyn Controller>> {
         let d = BoxDynamics::default();
         match kind {
-            ControllerKind::NeuroHjr => self.weights.as_ref().map(|w| match w.config.kind {
-                ValueKind::Safety => {
-                    Box::new(NeuroHjrController::new(w.clone(), self.runs.neurohjr(), d))
-                        as Box<dyn Controller>
-                }
-                // NeuroHJR-T drives its own policy; the run settings' safety check applies.
-                ValueKind::Reach => Box::new(ReachController::new(
-                    w.clone(),
-                    ReachControllerSettings {
-                        safety_check: self.runs.neurohjr().safety_check,
-                        ..ReachControllerSettings::default()
-                    },
-                    d,
-                )),
+            // By the network's kind (NeuroHJR-T takes the run settings' safety check).
+            ControllerKind::NeuroHjr => self.weights.as_ref().map(|w| {
+                network_controller(w, self.runs.neurohjr(), Engage::default(), d)
+                    as Box<dyn Controller>
             }),
             ControllerKind::Hjr => Some(Box::new(HjrController::new(
                 HjrControllerSettings {

@@ -7,4 +7,7 @@ cd "$(dirname "$0")"
 RUSTFLAGS="-C target-feature=+simd128" cargo build --release --target wasm32-unknown-unknown
 wasm-bindgen --target nodejs --out-dir pkg target/wasm32-unknown-unknown/release/neurohjr_wasm_bench.wasm
 node -e 'const m = require("./pkg/neurohjr_wasm_bench.js"); console.log(m.run_benches(Number(process.argv[1] || 5)));' "${RUNS:-5}"
-(cd ../.. && cargo build --release -q && target/release/neurohjr bench --only pinn_epoch_13000 --json && target/release/neurohjr bench --only policy_query --json)
+# Natively on all cores, then on one (wasm32 has no threads: the one-core line is the like-for-like one).
+(cd ../.. && cargo build --release -q && target/release/neurohjr bench --only pinn_epoch_13000 --json \
+  && RAYON_NUM_THREADS=1 target/release/neurohjr bench --only pinn_epoch_13000 --json \
+  && target/release/neurohjr bench --only policy_query --json)

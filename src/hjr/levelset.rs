@@ -64,49 +64,120 @@ impl Field {
     }
 
     /// Right-hand side L(φ) = −Ĥ_LF(φ⁻, φ⁺) at the interior nodes of the padded field `p`
-    /// (ghosts already filled), written into `out` (padded layout, interior only).
+    /// (ghosts already filled), written into `out` (padded layout, interior only). Rows are
+    /// independent, so natively they are split over the cores.
     fn rate(&mut self, p: &[f64], out: &mut [f64]) {
-        let (pw, ph) = (self.pw, self.ph);
+        let (pw, nx, ny) = (self.pw, self.nx, self.ny);
         let (ihx, ihy) = (1.0 / self.hx, 1.0 / self.hy);
+        let (mut dx, mut dy) = (std::mem::take(&mut self.dx), std::mem::take(&mut self.dy));
         // dx[k] = (φ_k − φ_{k−1})/hx, dy[k] = (φ_k − φ_{k−pw})/hy.
-        for j in 0..ph {
-            let row = j * pw;
-            self.dx[row] = 0.0;
+        for_rows(&mut dx, pw, |j, row| {
+            let src = &p[j * pw..(j + 1) * pw];
+            row[0] = 0.0;
             for i in 1..pw {
-                self.dx[row + i] = (p[row + i] - p[row + i - 1]) * ihx;
+                row[i] = (src[i] - src[i - 1]) * ihx;
             }
-        }
-        for i in 0..pw {
-            self.dy[i] = 0.0;
-        }
-        for k in pw..pw * ph {
-            self.dy[k] = (p[k] - p[k - pw]) * ihy;
-        }
-        let u = self.u_max;
-        for j in 0..self.ny {
-            for i in 0..self.nx {
-                let k = self.pidx(i, j);
-                let (xm, xp) = one_sided(self.spatial, &self.dx, k, 1);
-                let (ym, yp) = one_sided(self.spatial, &self.dy, k, pw);
-                let h = match self.flux {
-                    // Lax-Friedrichs: H(p̄) − α(p⁺ − p⁻)/2 with α = u_max on each axis.
-                    Flux::LaxFriedrichs => {
-                        u * (0.5 * (xm + xp)).abs() + u * (0.5 * (ym + yp)).abs()
-                            - 0.5 * u * (xp - xm)
-                            - 0.5 * u * (yp - ym)
+        });
+        for_rows(&mut dy, pw, |j, row| {
+            if j == 0 {
+                row.fill(0.0);
+                return;
+            }
+            let (above, here) = (&p[(j - 1) * pw..j * pw], &p[j * pw..(j + 1) * pw]);
+            for i in 0..pw {
+                row[i] = (here[i] - above[i]) * ihy;
+            }
+        });
+        let (u, spatial, flux) = (self.u_max, self.spatial, self.flux);
+        let (dx_r, dy_r) = (&dx, &dy);
+        for_rows(out, pw, |jp, row| {
+            if !(GHOST..GHOST + ny).contains(&jp) {
+                return;
+            }
+            // One loop per scheme, so that each is branch-free over the row and vectorises.
+            let base = jp * pw;
+            match (spatial, flux) {
+                (Spatial::Weno5, Flux::LaxFriedrichs) => {
+                    rate_row::<true, true>(dx_r, dy_r, base, pw, nx, u, row)
+                }
+                (Spatial::Weno5, Flux::Godunov) => {
+                    rate_row::<true, false>(dx_r, dy_r, base, pw, nx, u, row)
+                }
+                (Spatial::Eno2, Flux::LaxFriedrichs) => {
+                    rate_row::<false, true>(dx_r, dy_r, base, pw, nx, u, row)
+                }
+                (Spatial::Eno2, Flux::Godunov) => {
+                    rate_row::<false, false>(dx_r, dy_r, base, pw, nx, u, row)
+                }
+            }
+        });
+        self.dx = dx;
+        self.dy = dy;
+    }
+}
+
+/// −Ĥ at the interior nodes of one padded row starting at `base` (WENO5 or ENO2, Lax-Friedrichs
+/// or Godunov), from the backward differences `dx`, `dy`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rate_row<const WENO: bool, const LF: bool>(
+    dx: &[f64],
+    dy: &[f64],
+    base: usize,
+    pw: usize,
+    nx: usize,
+    u: f64,
+    row: &mut [f64],
+) {
+    let spatial = if WENO { Spatial::Weno5 } else { Spatial::Eno2 };
+    for i in GHOST..GHOST + nx {
+        let k = base + i;
+        let (xm, xp) = one_sided(spatial, dx, k, 1);
+        let (ym, yp) = one_sided(spatial, dy, k, pw);
+        let h = if LF {
+            // Lax-Friedrichs: H(p̄) − α(p⁺ − p⁻)/2 with α = u_max on each axis.
+            u * (0.5 * (xm + xp)).abs() + u * (0.5 * (ym + yp)).abs()
+                - 0.5 * u * (xp - xm)
+                - 0.5 * u * (yp - ym)
+        } else {
+            // Godunov, exact per axis for the separable H = u(|p_x| + |p_y|).
+            u * godunov_abs(xm, xp) + u * godunov_abs(ym, yp)
+        };
+        row[i] = -h;
+    }
+}
+
+/// Runs `f(row index, row)` on every `width`-long row of `data`: on all cores natively (a few
+/// rows a task), in order in wasm32. Each row is written by one call only, so the result does
+/// not depend on the split.
+fn for_rows(data: &mut [f64], width: usize, f: impl Fn(usize, &mut [f64]) + Sync + Send) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        const ROWS: usize = 8;
+        // Each task runs with the CPU's widest vector instructions enabled (AVX2 / AVX-512).
+        let arch = pulp::Arch::new();
+        data.par_chunks_mut(width * ROWS)
+            .enumerate()
+            .for_each(|(b, block)| {
+                arch.dispatch(|| {
+                    for (r, row) in block.chunks_mut(width).enumerate() {
+                        f(b * ROWS + r, row);
                     }
-                    // Godunov, exact per axis for the separable H = u(|p_x| + |p_y|).
-                    Flux::Godunov => u * godunov_abs(xm, xp) + u * godunov_abs(ym, yp),
-                };
-                out[k] = -h;
-            }
-        }
+                })
+            });
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        data.chunks_mut(width)
+            .enumerate()
+            .for_each(|(j, row)| f(j, row));
     }
 }
 
 /// Godunov flux of |p| from the left and right derivatives: min over [p⁻, p⁺] when p⁻ ≤ p⁺,
 /// max over [p⁺, p⁻] otherwise.
-#[inline]
+#[inline(always)]
 fn godunov_abs(pm: f64, pp: f64) -> f64 {
     if pm <= pp {
         if pm <= 0.0 && pp >= 0.0 {
@@ -120,13 +191,13 @@ fn godunov_abs(pm: f64, pp: f64) -> f64 {
 }
 
 /// ENO selection: the argument of smaller magnitude.
-#[inline]
+#[inline(always)]
 fn eno_pick(a: f64, b: f64) -> f64 {
     if a.abs() <= b.abs() { a } else { b }
 }
 
 /// One WENO5 reconstruction from five differences (Jiang–Peng weights).
-#[inline]
+#[inline(always)]
 fn weno5(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
     let p1 = v1 / 3.0 - 7.0 * v2 / 6.0 + 11.0 * v3 / 6.0;
     let p2 = -v2 / 6.0 + 5.0 * v3 / 6.0 + v4 / 3.0;
@@ -144,7 +215,7 @@ fn weno5(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
 
 /// Left (D⁻) and right (D⁺) derivative at padded index `k`, stride `s`, from the backward
 /// differences `d` (d[k] = (φ_k − φ_{k−s})/h).
-#[inline]
+#[inline(always)]
 fn one_sided(spatial: Spatial, d: &[f64], k: usize, s: usize) -> (f64, f64) {
     match spatial {
         Spatial::Eno2 => {

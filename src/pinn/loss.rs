@@ -95,13 +95,28 @@ pub fn losses(
     unsafe_radius: f64,
     dt: f64,
 ) -> (Tensor<1>, [Tensor<1>; 4]) {
-    let f = model.forward(b.p.clone(), true);
+    losses_of(model.forward(b.p.clone(), true), b, w, unsafe_radius, dt)
+}
+
+/// [`losses`] of a forward pass's outputs `f` at the batch's points (with tangents): the loss
+/// graph alone, so that the outputs may come from another implementation of the network (the
+/// trainer's fused pass) as leaf tensors.
+pub fn losses_of(
+    f: super::model::Forward,
+    b: &Batch,
+    w: &LossWeights,
+    unsafe_radius: f64,
+    dt: f64,
+) -> (Tensor<1>, [Tensor<1>; 4]) {
     let ux = f.u.clone().narrow(1, 0, 1);
     let uy = f.u.clone().narrow(1, 1, 1);
     let (vx, vy) = match (f.v_x, f.v_y) {
         (Some(x), Some(y)) => (x, y),
-        // The forward pass above always asks for tangents.
-        _ => unreachable!("tangents requested"),
+        // Without tangents the PDE term is taken as zero (every caller passes them).
+        _ => {
+            let z = f.v.clone().mul_scalar(0.0);
+            (z.clone(), z)
+        }
     };
     let pde = vx.mul(ux).add(vy.mul(uy)).square().mean();
     let value = f.v.sub(b.v_true.clone()).square().mean();

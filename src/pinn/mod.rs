@@ -3,6 +3,7 @@
 
 pub mod bellman;
 mod controller;
+mod fused;
 mod loss;
 mod model;
 mod reach;
@@ -14,10 +15,11 @@ pub use controller::{
     CHECK_DIRECTIONS, ControlSource, Engage, NeuroHjrController, NeuroHjrSettings, ReachController,
     ReachControllerSettings, SwitchRule, network_controller, safety_check,
 };
-pub use loss::{LossComponents, LossWeights, losses, v_true};
-pub use model::{Forward, PinnModel};
+pub use fused::{FusedNet, NetGrads, OutputGrads, Outputs, tanh_fast};
+pub use loss::{Batch, LossComponents, LossWeights, losses, losses_of, v_true};
+pub use model::{Dense, Forward, PinnModel};
 pub use reach::{
-    ReachBatch, ReachSettings, ValueKind, reach_loss, t0_with_grad, time_from_raw,
+    ReachBatch, ReachSettings, ValueKind, reach_loss, reach_loss_of, t0_with_grad, time_from_raw,
     time_grad_from_raw,
 };
 pub use sampling::{Samples, SamplingConfig, normal, sample};

@@ -145,8 +145,13 @@ pub fn reach_loss(
     b: &ReachBatch,
     t_scale: f64,
 ) -> (Tensor<1>, [Tensor<1>; 4]) {
-    let f = model.forward(p, false);
-    let t = b.t0.clone().mul(softplus(f.v, 1.0).add_scalar(1.0));
+    reach_loss_of(model.forward(p, false).v, b, t_scale)
+}
+
+/// [`reach_loss`] of the raw value-head outputs `v` [N, 1] (the loss graph alone, for outputs
+/// from the trainer's fused pass as leaf tensors).
+pub fn reach_loss_of(v: Tensor<2>, b: &ReachBatch, t_scale: f64) -> (Tensor<1>, [Tensor<1>; 4]) {
+    let t = b.t0.clone().mul(softplus(v, 1.0).add_scalar(1.0));
     let fit = t.clone().sub(b.target.clone()).square().mean();
     let mean_t = t.mean();
     let zero = mean_t.clone().mul_scalar(0.0);

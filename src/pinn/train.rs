@@ -2,9 +2,10 @@
 //! recovery, warm starts and progress callbacks.
 
 use super::bellman::Geometry;
-use super::loss::{Batch, LossComponents, LossWeights, losses};
+use super::fused::{FusedNet, NetGrads, OutputGrads, Outputs, Tape};
+use super::loss::{Batch, LossComponents, LossWeights, losses_of};
 use super::model::PinnModel;
-use super::reach::{ReachBatch, ReachSettings, ValueKind, reach_loss};
+use super::reach::{ReachBatch, ReachSettings, ValueKind, reach_loss_of};
 use super::sampling::{Samples, SamplingConfig, sample};
 use super::{ModelConfig, PinnError, PinnWeights};
 use crate::scenario::Scenario;
@@ -257,6 +258,8 @@ pub struct Trainer {
     nan_streak: usize,
     /// Loss after every step.
     pub history: Vec<LossComponents>,
+    /// The fused pass's activations and scratch, reused from step to step.
+    tape: Tape,
 }
 
 fn to_tensor(rows: &[[f32; 2]], device: &Device) -> Tensor<2> {
@@ -268,6 +271,14 @@ fn column(v: &[f32], scale: f32, device: &Device) -> Tensor<2> {
     let v: Vec<f32> = v.iter().map(|x| x * scale).collect();
     let n = v.len();
     Tensor::<2>::from_data(TensorData::new(v, [n, 1]), device)
+}
+
+impl Batch {
+    /// The samples as tensors on `device` (T₀ in seconds at speed `u_max`; the reach targets start
+    /// at T₀).
+    pub fn from_samples(s: &Samples, u_max: f64, device: &Device) -> Batch {
+        upload(s, u_max, device)
+    }
 }
 
 fn upload(s: &Samples, u_max: f64, device: &Device) -> Batch {
@@ -282,6 +293,77 @@ fn upload(s: &Samples, u_max: f64, device: &Device) -> Batch {
         r_goal: to_tensor(&s.r_goal, device),
         nearest: to_tensor(&s.nearest, device),
     }
+}
+
+/// A fused pass's outputs as leaf tensors that keep their gradients, for burn's loss graph.
+struct OutputLeaves {
+    u: Tensor<2>,
+    v: Tensor<2>,
+    v_x: Option<Tensor<2>>,
+    v_y: Option<Tensor<2>>,
+}
+
+impl OutputLeaves {
+    fn new(o: &Outputs, device: &Device) -> Self {
+        let n = o.v.len();
+        let leaf = |v: &[f32], cols: usize| {
+            Tensor::<2>::from_data(TensorData::new(v.to_vec(), [n, cols]), device).require_grad()
+        };
+        let tangents = o.v_x.len() == n && o.v_y.len() == n;
+        Self {
+            u: leaf(&o.u, 2),
+            v: leaf(&o.v, 1),
+            v_x: tangents.then(|| leaf(&o.v_x, 1)),
+            v_y: tangents.then(|| leaf(&o.v_y, 1)),
+        }
+    }
+
+    fn forward(&self) -> super::model::Forward {
+        super::model::Forward {
+            u: self.u.clone(),
+            v: self.v.clone(),
+            v_x: self.v_x.clone(),
+            v_y: self.v_y.clone(),
+        }
+    }
+
+    /// The loss's gradients with respect to the outputs (zeros where it does not use one).
+    fn grads(&self, g: &burn::tensor::Gradients) -> OutputGrads {
+        let read = |t: Option<&Tensor<2>>| {
+            t.and_then(|t| t.grad(g))
+                .and_then(|t| t.into_data().try_into_vec::<f32>().ok())
+                .unwrap_or_default()
+        };
+        OutputGrads {
+            u: read(Some(&self.u)),
+            v: read(Some(&self.v)),
+            v_x: read(self.v_x.as_ref()),
+            v_y: read(self.v_y.as_ref()),
+        }
+    }
+}
+
+/// The fused backward's gradients as burn's parameter gradients of `model`, for Adam.
+fn net_grads_params(model: &PinnModel, g: &NetGrads) -> GradientsParams {
+    let mut out = GradientsParams::new();
+    let mut put = |dense: &super::model::Dense, (w, b): &(Vec<f32>, Vec<f32>)| {
+        let [d_in, d_out] = dense.w.val().dims();
+        let device = dense.w.val().inner().device();
+        out.register(
+            dense.w.id,
+            Tensor::<2>::from_data(TensorData::new(w.clone(), [d_in, d_out]), &device),
+        );
+        out.register(
+            dense.b.id,
+            Tensor::<2>::from_data(TensorData::new(b.clone(), [1, d_out]), &device),
+        );
+    };
+    for (dense, g) in model.hidden.iter().zip(&g.hidden) {
+        put(dense, g);
+    }
+    put(&model.control, &g.control);
+    put(&model.value, &g.value);
+    out
 }
 
 impl Trainer {
@@ -338,6 +420,7 @@ impl Trainer {
             nan_events: 0,
             nan_streak: 0,
             history: Vec::new(),
+            tape: Tape::default(),
         })
     }
 
@@ -434,18 +517,19 @@ impl Trainer {
             {
                 self.refresh_targets(&model);
             }
-            let batch = match self.cfg.batch {
+            let (batch, points) = match self.cfg.batch {
                 Some(b) if b < self.n => {
-                    let idx: Vec<i64> = (0..b)
+                    let idx: Vec<usize> = (0..b)
                         .map(|_| {
-                            ((self.rng.random::<f64>() * self.n as f64) as i64)
-                                .min(self.n as i64 - 1)
+                            ((self.rng.random::<f64>() * self.n as f64) as usize).min(self.n - 1)
                         })
                         .collect();
+                    let points: Vec<[f32; 2]> = idx.iter().map(|&i| self.points_host[i]).collect();
+                    let idx: Vec<i64> = idx.iter().map(|&i| i as i64).collect();
                     let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [b]), &self.device);
-                    self.data.select(idx)
+                    (self.data.select(idx), points)
                 }
-                _ => self.data.clone(),
+                _ => (self.data.clone(), self.points_host.clone()),
             };
             let weights = if self.epoch < self.cfg.value_warmup {
                 LossWeights {
@@ -457,16 +541,29 @@ impl Trainer {
             } else {
                 self.cfg.weights
             };
-            let (total, parts) = match self.cfg.model.kind {
-                ValueKind::Safety => {
-                    losses(&model, &batch, &weights, self.unsafe_radius, self.cfg.dt)
+            // The network runs fused (forward with tangents, hand-written backward); the loss
+            // graph is burn's, on the outputs as leaf tensors.
+            let net = match FusedNet::from_model(&model) {
+                Ok(net) => net,
+                Err(_) => {
+                    self.model = Some(model);
+                    break;
                 }
-                ValueKind::Reach => reach_loss(
-                    &model,
-                    batch.p.clone(),
-                    &batch.reach,
-                    self.geometry.t_scale(),
+            };
+            let tangents = self.cfg.model.kind == ValueKind::Safety;
+            let out = net.forward_into(&points, tangents, &mut self.tape);
+            let leaves = OutputLeaves::new(&out, &self.device);
+            let (total, parts) = match self.cfg.model.kind {
+                ValueKind::Safety => losses_of(
+                    leaves.forward(),
+                    &batch,
+                    &weights,
+                    self.unsafe_radius,
+                    self.cfg.dt,
                 ),
+                ValueKind::Reach => {
+                    reach_loss_of(leaves.v.clone(), &batch.reach, self.geometry.t_scale())
+                }
             };
             let read = |t: Tensor<1>| f64::from(t.into_scalar::<f32>());
             let loss = LossComponents {
@@ -487,7 +584,8 @@ impl Trainer {
             }
             self.nan_streak = 0;
             self.last_good = Some(model.clone());
-            let grads = GradientsParams::from_grads(total.backward(), &model);
+            let g = leaves.grads(&total.backward());
+            let grads = net_grads_params(&model, &net.backward(&mut self.tape, &g));
             let lr = self.lr_now();
             self.model = Some(self.optim.step(lr, model, grads));
             self.epoch += 1;

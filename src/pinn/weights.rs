@@ -21,7 +21,7 @@ pub struct Layer {
 }
 
 impl Layer {
-    fn from_dense(d: &Dense) -> Result<Self, PinnError> {
+    pub(crate) fn from_dense(d: &Dense) -> Result<Self, PinnError> {
         let [d_in, d_out] = d.w.val().dims();
         let read = |t: burn::tensor::Tensor<2>| {
             t.into_data()

@@ -611,3 +611,113 @@ fn reach_network_drives_scenario_1_alone_and_does_not_tunnel_through_the_wall() 
         "{wall:?}"
     );
 }
+
+#[test]
+fn fast_tanh_is_within_eight_ulp_of_tanh() {
+    // Every 1e-4 over [−12, 12]: the fused pass's tanh against f64's, absolute (it saturates to ±1)
+    // and relative near 0, where tanh x ≈ x.
+    let (mut worst_abs, mut worst_rel) = (0.0f64, 0.0f64);
+    for k in -120_000..=120_000 {
+        let x = k as f32 * 1e-4;
+        let exact = f64::from(x).tanh();
+        let got = f64::from(tanh_fast(x));
+        worst_abs = worst_abs.max((got - exact).abs());
+        if x.abs() > 1e-6 {
+            worst_rel = worst_rel.max(((got - exact) / exact).abs());
+        }
+        assert!(got.abs() <= 1.0, "{x}: {got}");
+    }
+    // 5e-7 is 8 ulp of f32 just below 1 (where the error is largest), 2.5 % of the 2e-5 the fused
+    // outputs are held to against burn's tanh.
+    assert!(worst_abs < 5e-7, "max abs error {worst_abs}");
+    assert!(worst_rel < 1e-6, "max rel error {worst_rel}");
+    assert_eq!(tanh_fast(f32::INFINITY), 1.0);
+    assert_eq!(tanh_fast(f32::NEG_INFINITY), -1.0);
+}
+
+/// Max |a − b| over max |b| (or 1e-12).
+fn rel_gap(a: &[f32], b: &[f32]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().fold(1e-12f64, |m, v| m.max(f64::from(v.abs())));
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| f64::from((x - y).abs()))
+        .fold(0.0, f64::max)
+        / scale
+}
+
+#[test]
+fn fused_pass_matches_burns_autodiff() {
+    // The trainer's fused network (forward with tangents, hand-written backward) against burn's
+    // graph on the same weights: outputs and every weight gradient of the four safety losses and
+    // of the reach fit, over 3000 points (several chunks). f32 sums in another order and a tanh
+    // within a few ulp: outputs to 1e-5, gradients to 1e-3 of each tensor's largest entry.
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let mut cfg = TrainConfig::preset(Preset::Interactive);
+    cfg.sampling.n_collocation = 2000;
+    cfg.sampling.n_boundary = 1000;
+    let device = Device::flex().autodiff();
+    let model = PinnModel::init(&cfg.model, 11, &device);
+    let smp = sample(&s, &cfg.sampling, 5);
+    let batch = Batch::from_samples(&smp, 1.0, &device);
+    let net = FusedNet::from_model(&model).unwrap();
+    for tangents in [true, false] {
+        let (out, mut tape) = net.forward(&smp.points, tangents);
+        let f = model.forward(batch.p.clone(), tangents);
+        assert!(rel_gap(&out.u, &col(f.u.clone())) < 1e-5);
+        assert!(rel_gap(&out.v, &col(f.v.clone())) < 1e-5);
+        let leaf = |v: &[f32], c: usize| {
+            Tensor::<2>::from_data(TensorData::new(v.to_vec(), [v.len() / c, c]), &device)
+                .require_grad()
+        };
+        let (u, v) = (leaf(&out.u, 2), leaf(&out.v, 1));
+        let (burn_total, fused_total, vx, vy) = if tangents {
+            assert!(rel_gap(&out.v_x, &col(f.v_x.clone().unwrap())) < 1e-5);
+            assert!(rel_gap(&out.v_y, &col(f.v_y.clone().unwrap())) < 1e-5);
+            let (vx, vy) = (leaf(&out.v_x, 1), leaf(&out.v_y, 1));
+            let w = LossWeights::default();
+            let burn = losses_of(f, &batch, &w, s.unsafe_radius(), 0.1).0;
+            let fused = Forward {
+                u: u.clone(),
+                v: v.clone(),
+                v_x: Some(vx.clone()),
+                v_y: Some(vy.clone()),
+            };
+            let fused = losses_of(fused, &batch, &w, s.unsafe_radius(), 0.1).0;
+            (burn, fused, Some(vx), Some(vy))
+        } else {
+            let burn = reach_loss_of(f.v, &batch.reach, 30.0).0;
+            let fused = reach_loss_of(v.clone(), &batch.reach, 30.0).0;
+            (burn, fused, None, None)
+        };
+        let gb = burn_total.backward();
+        let gf = fused_total.backward();
+        let read = |t: Option<&Tensor<2>>| {
+            t.and_then(|t| t.grad(&gf))
+                .map(|g| col(g))
+                .unwrap_or_default()
+        };
+        let g = OutputGrads {
+            u: read(Some(&u)),
+            v: read(Some(&v)),
+            v_x: read(vx.as_ref()),
+            v_y: read(vy.as_ref()),
+        };
+        let ng = net.backward(&mut tape, &g);
+        let mut pairs: Vec<(&str, &(Vec<f32>, Vec<f32>), &Dense)> = model
+            .hidden
+            .iter()
+            .zip(&ng.hidden)
+            .map(|(d, g)| ("hidden", g, d))
+            .collect();
+        pairs.push(("control", &ng.control, &model.control));
+        pairs.push(("value", &ng.value, &model.value));
+        for (name, (dw, db), dense) in pairs {
+            // A head the loss does not use has no gradient in burn's graph: zeros.
+            let bw = dense.w.val().grad(&gb).map_or(vec![0.0; dw.len()], col);
+            let bb = dense.b.val().grad(&gb).map_or(vec![0.0; db.len()], col);
+            let (ew, eb) = (rel_gap(dw, &bw), rel_gap(db, &bb));
+            assert!(ew < 1e-3 && eb < 1e-3, "{name} (tangents {tangents}): {ew} {eb}");
+        }
+    }
+}

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/web-tools.sh --browser
 cargo fetch
-echo "== trunk build --release"
-trunk build --release=true
+echo "== trunk build --release (a selftest build: ?selftest=panic checks the error overlay)"
+NEUROHJR_SELFTEST=1 trunk build --release=true
 echo "== browser test (headless chromium)"
 node tests/browser/app.test.mjs dist target/browser-test

@@ -139,6 +139,19 @@ enum Command {
         /// JSON lines (the only format; accepted for clarity).
         #[arg(long)]
         json: bool,
+        /// The scaling study instead: solve, training and query times against grid size and
+        /// obstacle count, and both methods' Monte Carlo on crowded worlds; needs `--out`.
+        #[arg(long, conflicts_with = "only")]
+        scaling: bool,
+        /// Folder for `scaling.csv` and the plots (created if missing).
+        #[arg(long, requires = "scaling")]
+        out: Option<std::path::PathBuf>,
+        /// Monte Carlo runs per method and world of the scaling study (default 20).
+        #[arg(long, requires = "scaling", value_parser = clap::value_parser!(u64).range(1..=1000))]
+        runs: Option<u64>,
+        /// A seconds-long scaling study (two sizes, two counts, one short-trained world).
+        #[arg(long, requires = "scaling")]
+        quick: bool,
     },
 }
 
@@ -182,7 +195,32 @@ struct ReproduceArgs {
 
 /// Runs the CLI and returns the process exit code.
 pub fn run() -> i32 {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.exit_code() == 0 => {
+            // --help, --version: clap's own text on stdout.
+            let _ = e.print();
+            return 0;
+        }
+        Err(e) => {
+            // A refused argument: clap's message on one line (without its usage and hint
+            // lines), like every other refusal.
+            let text = e.render().to_string();
+            let line = text
+                .lines()
+                .map(str::trim)
+                .filter(|l| {
+                    !l.is_empty()
+                        && !l.starts_with("Usage:")
+                        && !l.starts_with("For more information")
+                })
+                .collect::<Vec<_>>()
+                .join(" ");
+            let line = line.strip_prefix("error: ").unwrap_or(&line).to_string();
+            eprintln!("error: {line}");
+            return EXIT_BAD_INPUT;
+        }
+    };
     match dispatch(cli.command) {
         Ok(()) => 0,
         Err(e) => {
@@ -613,7 +651,31 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Bench { only, json: _ } => {
+        Command::Bench {
+            scaling: true,
+            out,
+            runs,
+            quick,
+            ..
+        } => {
+            let out = out.ok_or("bench --scaling needs --out DIR")?;
+            let mut cfg = if quick {
+                neurohjr::bench::scaling::ScalingConfig::quick()
+            } else {
+                neurohjr::bench::scaling::ScalingConfig::default()
+            };
+            if let Some(r) = runs {
+                cfg.runs = r as usize;
+            }
+            let mut failed = None;
+            neurohjr::bench::scaling::run(&cfg, &out, &mut |line| {
+                if failed.is_none() {
+                    failed = emit(&line).err();
+                }
+            })?;
+            failed.map_or(Ok(()), Err)
+        }
+        Command::Bench { only, .. } => {
             let mut failed = None;
             neurohjr::bench::run(only.as_deref(), &mut |line| {
                 if failed.is_none() {

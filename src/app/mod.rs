@@ -110,6 +110,11 @@ impl Meters {
     }
 }
 
+/// Whether this build honours `?selftest=panic` (a deliberate panic on the first frame, which the
+/// browser test uses to check the error overlay): only when built with the environment variable
+/// `NEUROHJR_SELFTEST` set (`scripts/browser-test.sh` does), so a link cannot crash a served app.
+pub const SELFTEST_BUILD: bool = option_env!("NEUROHJR_SELFTEST").is_some();
+
 /// The app.
 pub struct NeuroHjrApp {
     state: SharedState,
@@ -128,7 +133,7 @@ pub struct NeuroHjrApp {
     sent_runs: Option<RunSettings>,
     sent_config: Option<TrainConfig>,
     sent_grid_t: usize,
-    /// `?selftest=panic` was in the URL: panic on the first frame.
+    /// `?selftest=panic` was in the URL of a [`SELFTEST_BUILD`]: panic on the first frame.
     selftest_panic: bool,
     /// `?stats=1`: repaint continuously and log the meters even when idle.
     stats: bool,
@@ -300,7 +305,7 @@ impl NeuroHjrApp {
             sent_runs: None,
             sent_config: None,
             sent_grid_t: 0,
-            selftest_panic: req.selftest_panic,
+            selftest_panic: req.selftest_panic && SELFTEST_BUILD,
             stats: req.stats,
             fields: Fields::default(),
             layer: Layer::VNet,

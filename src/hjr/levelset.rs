@@ -130,7 +130,7 @@ fn rate_row<const WENO: bool, const LF: bool>(
     row: &mut [f64],
 ) {
     let spatial = if WENO { Spatial::Weno5 } else { Spatial::Eno2 };
-    for i in GHOST..GHOST + nx {
+    for (i, out) in row.iter_mut().enumerate().take(GHOST + nx).skip(GHOST) {
         let k = base + i;
         let (xm, xp) = one_sided(spatial, dx, k, 1);
         let (ym, yp) = one_sided(spatial, dy, k, pw);
@@ -143,7 +143,7 @@ fn rate_row<const WENO: bool, const LF: bool>(
             // Godunov, exact per axis for the separable H = u(|p_x| + |p_y|).
             u * godunov_abs(xm, xp) + u * godunov_abs(ym, yp)
         };
-        row[i] = -h;
+        *out = -h;
     }
 }
 

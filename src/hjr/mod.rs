@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 /// Which grid method solves for T.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(not(target_arch = "wasm32"), derive(clap::ValueEnum))]
+#[cfg_attr(not(target_arch = "wasm32"), value(rename_all = "lower"))]
 pub enum Method {
     /// Time-dependent HJ PDE with the level-set toolbox scheme (Lax-Friedrichs, ENO2/WENO5, TVD-RK).
     Levelset,

@@ -22,6 +22,8 @@ pub enum ControlSource {
 /// when it is on the verge of entering any unsafe region" (its simulations).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(not(target_arch = "wasm32"), derive(clap::ValueEnum))]
+#[cfg_attr(not(target_arch = "wasm32"), value(rename_all = "lower"))]
 pub enum SwitchRule {
     /// On the verge: when the next straight step would come within `switch_margin` of a sensed
     /// unsafe disc.
@@ -282,6 +284,8 @@ impl Controller for NeuroHjrController {
 /// When NeuroHJR-T drives its learned policy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(not(target_arch = "wasm32"), derive(clap::ValueEnum))]
+#[cfg_attr(not(target_arch = "wasm32"), value(rename_all = "lower"))]
 pub enum Engage {
     /// From the start: the network knows the world it was trained on, so it plans the whole
     /// route (chosen by measurement, docs/results.md).

@@ -26,7 +26,7 @@ pub fn tanh_fast(x: f32) -> f32 {
     const A3: f32 = 6.372_619_3e-4;
     const A5: f32 = 1.485_722_4e-5;
     const A7: f32 = 5.122_297e-8;
-    const A9: f32 = -8.604_671_5e-11;
+    const A9: f32 = -8.604_672e-11;
     const A11: f32 = 2.000_188e-13;
     const A13: f32 = -2.760_768_5e-16;
     const B0: f32 = 4.893_525e-3;
@@ -216,7 +216,9 @@ fn for_chunks<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync + Send) {
         // Each chunk runs with the CPU's widest vector instructions enabled (AVX2 / AVX-512 when
         // present), so the elementwise loops vectorise beyond the SSE2 baseline.
         let arch = pulp::Arch::new();
-        items.par_iter_mut().for_each(|item| arch.dispatch(|| f(item)));
+        items
+            .par_iter_mut()
+            .for_each(|item| arch.dispatch(|| f(item)));
     }
     #[cfg(target_arch = "wasm32")]
     {
@@ -234,10 +236,7 @@ fn chunk_ranges(n: usize) -> Vec<(usize, usize)> {
         .min(n.div_ceil(64))
         .max(1);
     let size = n.div_ceil(k).max(1);
-    (0..n)
-        .step_by(size)
-        .map(|s| (s, size.min(n - s)))
-        .collect()
+    (0..n).step_by(size).map(|s| (s, size.min(n - s))).collect()
 }
 
 impl FusedNet {
@@ -287,7 +286,13 @@ impl FusedNet {
     /// The network of portable weights.
     pub fn from_weights(w: &super::PinnWeights) -> Self {
         let [sx, sy] = w.config.input_scale();
-        Self::new(&w.hidden, &w.control, &w.value, [sx, sy], w.config.u_max as f32)
+        Self::new(
+            &w.hidden,
+            &w.control,
+            &w.value,
+            [sx, sy],
+            w.config.u_max as f32,
+        )
     }
 
     /// Forward pass at `points` (metres): the outputs and, for a backward, the tape.
@@ -332,8 +337,7 @@ impl FusedNet {
         let r = if tangents { 3 * c } else { c };
         let [sx, sy] = self.scale;
         ch.x.clear();
-        ch.x
-            .extend(pts.iter().flat_map(|p| [p[0] * sx - 1.0, p[1] * sy - 1.0]));
+        ch.x.extend(pts.iter().flat_map(|p| [p[0] * sx - 1.0, p[1] * sy - 1.0]));
         ch.ys.resize_with(self.hidden.len(), Vec::new);
         for (l, layer) in self.hidden.iter().enumerate() {
             let d = layer.d_out;
@@ -409,7 +413,8 @@ impl FusedNet {
             o.v.push(zi[2] + b[2]);
         }
         if tangents {
-            o.v_x.extend(z[3 * c..6 * c].chunks_exact(3).map(|zi| zi[2]));
+            o.v_x
+                .extend(z[3 * c..6 * c].chunks_exact(3).map(|zi| zi[2]));
             o.v_y.extend(z[6 * c..].chunks_exact(3).map(|zi| zi[2]));
         }
     }

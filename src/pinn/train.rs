@@ -19,6 +19,8 @@ use serde::{Deserialize, Serialize};
 /// A named set of training settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(not(target_arch = "wasm32"), derive(clap::ValueEnum))]
+#[cfg_attr(not(target_arch = "wasm32"), value(rename_all = "lower"))]
 pub enum Preset {
     /// The paper: 13 000 points, full batch, Adam 1e-3, 10 000 epochs.
     Paper,

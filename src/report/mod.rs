@@ -26,6 +26,8 @@ use serde::{Deserialize, Serialize};
 /// How compute time stalls the vehicle in the evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(not(target_arch = "wasm32"), derive(clap::ValueEnum))]
+#[cfg_attr(not(target_arch = "wasm32"), value(rename_all = "lower"))]
 pub enum LatencyMode {
     /// Motion time only.
     None,
@@ -33,6 +35,7 @@ pub enum LatencyMode {
     Measured,
     /// Work units × a fixed constant ([`LatencyCalibration`], calibrated once by `neurohjr
     /// bench --only latency_calibration`), so the same inputs give the same tables anywhere.
+    #[cfg_attr(not(target_arch = "wasm32"), value(alias = "modelled"))]
     Modeled,
 }
 

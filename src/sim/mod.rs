@@ -35,6 +35,8 @@ pub enum Mode {
 /// The controllers the app, the CLI and the tables name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(not(target_arch = "wasm32"), derive(clap::ValueEnum))]
+#[cfg_attr(not(target_arch = "wasm32"), value(rename_all = "lower"))]
 pub enum ControllerKind {
     /// The learned NeuroHJR switching controller.
     NeuroHjr,

@@ -323,3 +323,21 @@ fn a_worker_panic_is_shown_and_a_restart_recovers() {
     assert!(h.app.worker_stopped().is_none());
     assert!(!h.app.runs().is_empty());
 }
+
+#[test]
+fn a_selftest_link_cannot_crash_an_ordinary_build() {
+    // `?selftest=panic` panics only in a build made with NEUROHJR_SELFTEST (the browser test's);
+    // the test suite is built without it, so the link is ignored and frames run.
+    const {
+        assert!(
+            !neurohjr::app::SELFTEST_BUILD,
+            "build the tests without NEUROHJR_SELFTEST"
+        )
+    };
+    let app = NeuroHjrApp::with_state("?selftest=panic".into(), String::new(), None, None);
+    let mut h = Harness::new(app);
+    for _ in 0..3 {
+        h.frame(Vec::new());
+    }
+    assert_eq!(h.app.state(), &SharedState::default());
+}

@@ -367,3 +367,128 @@ fn a_full_standard_output_is_an_io_error_not_a_panic() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn bench_scaling_writes_the_csv_and_the_plots() {
+    // The quick study (two grid sizes, 0 and 10 obstacles, one short-trained world): every row a
+    // JSON line on stdout and a CSV row, with the `obstacles` and `nodes` columns; the plots are
+    // PNG files. No timing is asserted, only that each is a positive, finite number.
+    let dir = tmp("scaling");
+    let out = bin()
+        .args(["bench", "--scaling", "--quick", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let csv = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();
+    let mut rows = csv.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    for col in [
+        "measurement",
+        "method",
+        "obstacles",
+        "nodes",
+        "median_ms",
+        "reach_rate",
+    ] {
+        assert!(header.contains(&col), "{col} missing from {header:?}");
+    }
+    let rows: Vec<Vec<&str>> = rows.map(|r| r.split(',').collect()).collect();
+    assert_eq!(rows.len(), lines.len());
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let count = |m: &str| rows.iter().filter(|r| r[col("measurement")] == m).count();
+    // 2 sizes × 2 solvers, then per obstacle count 2 solvers + replan + epoch + query, then the
+    // Monte Carlo of both methods on the one world.
+    assert_eq!(count("solve"), 4 + 2 * 2);
+    assert_eq!(count("replan"), 2);
+    assert_eq!(count("train_epoch"), 2);
+    assert_eq!(count("policy_query"), 2);
+    assert_eq!(count("monte_carlo"), 2);
+    for (r, v) in rows.iter().zip(&lines) {
+        assert_eq!(v["measurement"], r[col("measurement")]);
+        assert_eq!(
+            v["bench"],
+            format!("scaling_{}_{}", r[col("measurement")], r[col("method")])
+        );
+        if r[col("measurement")] == "monte_carlo" {
+            let rate: f64 = r[col("reach_rate")].parse().unwrap();
+            assert!((0.0..=1.0).contains(&rate));
+            assert_eq!(r[col("obstacles")], "10");
+        } else {
+            let ms: f64 = r[col("median_ms")].parse().unwrap();
+            assert!(ms.is_finite() && ms > 0.0, "{r:?}");
+        }
+    }
+    for png in neurohjr::bench::scaling::PLOTS {
+        let bytes = std::fs::read(dir.join(png)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{png}");
+    }
+    // Without a folder it is refused before any work.
+    let out = bin().args(["bench", "--scaling"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn a_refused_argument_is_one_error_line_naming_it() {
+    // clap's refusals (a value outside an enum, an unknown flag, a missing argument, a number
+    // out of range) are one `error: …` line with exit 2, like the program's own; help is exit 0.
+    for args in [
+        vec![
+            "solve",
+            "--scenario",
+            "x.json",
+            "--out",
+            "y.csv",
+            "--method",
+            "bogus",
+        ],
+        vec!["simulate", "--scenario", "x.json", "--controller", "nope"],
+        vec![
+            "train",
+            "--preset",
+            "fast",
+            "--scenario",
+            "x.json",
+            "--out",
+            "m.json",
+        ],
+        vec!["bench", "--frobnicate"],
+        vec!["solve", "--out", "y.csv"],
+        vec!["bench", "--scaling", "--out", "d", "--runs", "0"],
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("error: "), "{args:?}: {err}");
+        assert!(!err.contains("RUST_BACKTRACE"), "{err}");
+    }
+    let out = bin()
+        .args([
+            "solve",
+            "--out",
+            "y",
+            "--scenario",
+            "x",
+            "--method",
+            "bogus",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--method") && err.contains("levelset, sweep"),
+        "{err}"
+    );
+    let out = bin().args(["solve", "--help"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("levelset"));
+}

@@ -692,11 +692,7 @@ fn fused_pass_matches_burns_autodiff() {
         };
         let gb = burn_total.backward();
         let gf = fused_total.backward();
-        let read = |t: Option<&Tensor<2>>| {
-            t.and_then(|t| t.grad(&gf))
-                .map(|g| col(g))
-                .unwrap_or_default()
-        };
+        let read = |t: Option<&Tensor<2>>| t.and_then(|t| t.grad(&gf)).map(col).unwrap_or_default();
         let g = OutputGrads {
             u: read(Some(&u)),
             v: read(Some(&v)),
@@ -704,7 +700,8 @@ fn fused_pass_matches_burns_autodiff() {
             v_y: read(vy.as_ref()),
         };
         let ng = net.backward(&mut tape, &g);
-        let mut pairs: Vec<(&str, &(Vec<f32>, Vec<f32>), &Dense)> = model
+        type Pair<'a> = (&'a str, &'a (Vec<f32>, Vec<f32>), &'a Dense);
+        let mut pairs: Vec<Pair<'_>> = model
             .hidden
             .iter()
             .zip(&ng.hidden)
@@ -717,7 +714,10 @@ fn fused_pass_matches_burns_autodiff() {
             let bw = dense.w.val().grad(&gb).map_or(vec![0.0; dw.len()], col);
             let bb = dense.b.val().grad(&gb).map_or(vec![0.0; db.len()], col);
             let (ew, eb) = (rel_gap(dw, &bw), rel_gap(db, &bb));
-            assert!(ew < 1e-3 && eb < 1e-3, "{name} (tangents {tangents}): {ew} {eb}");
+            assert!(
+                ew < 1e-3 && eb < 1e-3,
+                "{name} (tangents {tangents}): {ew} {eb}"
+            );
         }
     }
 }

@@ -4,6 +4,9 @@ use crate::hjr::{self, Method, SolveSettings};
 use crate::scenario::Scenario;
 use web_time::Instant;
 
+#[cfg(not(target_arch = "wasm32"))]
+pub mod scaling;
+
 /// One benchmark: a name, how many timed runs, and the work.
 pub struct Bench {
     /// Stable name (`solve_sweep_181`, …).

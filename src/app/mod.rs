@@ -766,6 +766,115 @@ impl NeuroHjrApp {
         }
     }
 
+    // What the panels (`panels.rs`) and the world view (`view.rs`) read and edit, by job: they go
+    // through these, never through the fields. Edits of the settings are committed to the worker
+    // by `show` after the panels have run.
+
+    /// The world and training settings, for display.
+    pub(super) fn settings(&self) -> &SharedState {
+        &self.state
+    }
+
+    /// The world and training settings, for a widget to edit.
+    pub(super) fn settings_mut(&mut self) -> &mut SharedState {
+        &mut self.state
+    }
+
+    /// Zoom, pan, tool and drag of the world view.
+    pub(super) fn view_state(&self) -> &view::ViewState {
+        &self.view
+    }
+
+    /// Zoom, pan, tool and drag of the world view, to change.
+    pub(super) fn view_state_mut(&mut self) -> &mut view::ViewState {
+        &mut self.view
+    }
+
+    /// Training progress as the worker reports it.
+    pub(super) fn train_view(&self) -> &TrainView {
+        &self.train
+    }
+
+    /// Runs, playback, Monte Carlo and sweep results.
+    pub(super) fn runs_state(&self) -> &Runs {
+        &self.runs
+    }
+
+    /// Runs, playback, Monte Carlo and sweep results, to change (playback, run counts).
+    pub(super) fn runs_state_mut(&mut self) -> &mut Runs {
+        &mut self.runs
+    }
+
+    /// The compute worker's client (ready, stopped).
+    pub(super) fn worker_client(&self) -> &WorkerClient {
+        &self.worker
+    }
+
+    /// How runs are made.
+    pub(super) fn run_settings(&self) -> &RunSettings {
+        &self.run_settings
+    }
+
+    /// How runs are made, to change (sent to the worker when it changed).
+    pub(super) fn run_settings_mut(&mut self) -> &mut RunSettings {
+        &mut self.run_settings
+    }
+
+    /// The heat layer shown.
+    pub(super) fn layer(&self) -> Layer {
+        self.layer
+    }
+
+    /// The heat layer shown, for a selector.
+    pub(super) fn layer_mut(&mut self) -> &mut Layer {
+        &mut self.layer
+    }
+
+    /// The overlays: (V_nn = 0 contour, control arrows).
+    pub(super) fn overlays(&self) -> (bool, bool) {
+        (self.show_contour, self.show_arrows)
+    }
+
+    /// The overlays' switches: (V_nn = 0 contour, control arrows).
+    pub(super) fn overlays_mut(&mut self) -> (&mut bool, &mut bool) {
+        (&mut self.show_contour, &mut self.show_arrows)
+    }
+
+    /// Live retraining: (on, steps per edit).
+    pub(super) fn live_retrain(&self) -> (bool, usize) {
+        (self.live_retrain, self.retrain_steps)
+    }
+
+    /// Live retraining's switch and budget: (on, steps per edit).
+    pub(super) fn live_retrain_mut(&mut self) -> (&mut bool, &mut usize) {
+        (&mut self.live_retrain, &mut self.retrain_steps)
+    }
+
+    /// The scenario JSON text field.
+    pub(super) fn json_text_mut(&mut self) -> &mut String {
+        &mut self.json_text
+    }
+
+    /// The heat fields.
+    pub(super) fn fields(&self) -> &Fields {
+        &self.fields
+    }
+
+    /// The frame meter's current rate.
+    pub(super) fn fps(&self) -> f64 {
+        self.meters.fps()
+    }
+
+    /// Where the world view was drawn, for the PNG export.
+    pub(super) fn set_shot_rect(&mut self, area: egui::Rect) {
+        self.io.shot_rect = Some(area);
+    }
+
+    /// The version of the world the results must name.
+    pub(super) fn scenario_version(&self) -> u64 {
+        self.scenario_version
+    }
+
     /// One frame's work before drawing: the worker's messages, dropped files, shortcuts, fields,
     /// screenshots. What eframe calls `logic`; public for headless tests.
     pub fn tick(&mut self, ctx: &egui::Context) {

@@ -30,15 +30,15 @@ pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 let r = platform::save_file(
                     "neurohjr-scenario.json",
                     "application/json",
-                    app.state.scenario.to_json().as_bytes(),
+                    app.settings().scenario.to_json().as_bytes(),
                 );
                 report(app, r);
             }
-            let has_w = app.train.weights.is_some();
+            let has_w = app.train_view().weights.is_some();
             if ui
                 .add_enabled(has_w, egui::Button::new("Export weights"))
                 .clicked()
-                && let Some(w) = &app.train.weights
+                && let Some(w) = &app.train_view().weights
             {
                 let r = platform::save_file(
                     "neurohjr-weights.json",
@@ -51,15 +51,15 @@ pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 app.export_png(&ctx);
             }
             if ui.button("Reset view").clicked() {
-                app.view.zoom = 1.0;
-                app.view.center = None;
+                app.view_state_mut().zoom = 1.0;
+                app.view_state_mut().center = None;
             }
             ui.separator();
-            ui.label(format!("{:.0} fps", app.meters.fps()));
-            if !app.worker.is_ready() && app.worker.stopped().is_none() {
+            ui.label(format!("{:.0} fps", app.fps()));
+            if !app.worker_client().is_ready() && app.worker_client().stopped().is_none() {
                 ui.label(RichText::new("starting the compute worker…").weak());
             }
-            if app.worker.stopped().is_some() {
+            if app.worker_client().stopped().is_some() {
                 ui.separator();
                 if ui
                     .button(RichText::new("Restart worker").color(Color32::from_rgb(240, 120, 90)))
@@ -72,14 +72,14 @@ pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
         });
         // The status line always takes its row, so that the world view does not move when a
         // message comes or goes (under the pointer, in the middle of a drag).
-        match &app.message {
-            Some(m) => {
-                let color = if m.error {
+        match app.message() {
+            Some((text, error)) => {
+                let color = if error {
                     Color32::from_rgb(230, 80, 60)
                 } else {
                     ui.visuals().text_color()
                 };
-                ui.add(egui::Label::new(RichText::new(&m.text).color(color)).truncate());
+                ui.add(egui::Label::new(RichText::new(text).color(color)).truncate());
             }
             None => {
                 ui.label(" ");
@@ -114,12 +114,12 @@ pub fn left_panel(app: &mut NeuroHjrApp, ui: &mut Ui) {
 fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("World");
     ui.horizontal(|ui| {
-        ui.selectable_value(&mut app.view.tool, Tool::Move, "Move")
+        ui.selectable_value(&mut app.view_state_mut().tool, Tool::Move, "Move")
             .on_hover_text(
                 "drag start, goal, obstacles; click empty space to add; right-click deletes",
             );
-        ui.selectable_value(&mut app.view.tool, Tool::Add, "Add");
-        ui.selectable_value(&mut app.view.tool, Tool::Erase, "Erase");
+        ui.selectable_value(&mut app.view_state_mut().tool, Tool::Add, "Add");
+        ui.selectable_value(&mut app.view_state_mut().tool, Tool::Erase, "Erase");
     });
     world_slider(
         app,
@@ -135,7 +135,7 @@ fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     world_slider(app, ui, 0.1..=3.0, "goal radius (m)", "goal radius", |s| {
         &mut s.goal_radius
     });
-    let mut rho = app.state.sensor_range;
+    let mut rho = app.settings().sensor_range;
     if ui
         .add(egui::Slider::new(&mut rho, 1.0..=15.0).text("ρ sensor (m)"))
         .changed()
@@ -144,25 +144,25 @@ fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     }
     ui.horizontal(|ui| {
         ui.label("seed");
-        ui.add(egui::DragValue::new(&mut app.state.seed));
+        ui.add(egui::DragValue::new(&mut app.settings_mut().seed));
         ui.label("obstacles");
-        ui.add(egui::DragValue::new(&mut app.state.obstacle_count).range(0..=60));
+        ui.add(egui::DragValue::new(&mut app.settings_mut().obstacle_count).range(0..=60));
     });
     ui.horizontal(|ui| {
         if ui.button("Randomise").clicked() {
-            let n = app.state.obstacle_count.min(MAX_OBSTACLES);
+            let n = app.settings().obstacle_count.min(MAX_OBSTACLES);
             match random_obstacles(
-                &app.state.scenario,
-                app.state.seed,
+                &app.settings().scenario,
+                app.settings().seed,
                 n,
                 Placement::Corridor(7.0),
             ) {
                 Ok(obs) => {
                     let s = Scenario {
                         obstacles: obs,
-                        ..app.state.scenario.clone()
+                        ..app.settings().scenario.clone()
                     };
-                    let seed = app.state.seed;
+                    let seed = app.settings().seed;
                     app.commit_scenario(s, &format!("randomise seed {seed} obstacles {n}"));
                 }
                 Err(e) => app.refuse(format!("refused: {e}")),
@@ -182,8 +182,8 @@ fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.label(
         RichText::new(format!(
             "{} obstacles, R_d = {:.1} m",
-            app.state.scenario.obstacles.len(),
-            app.state.scenario.unsafe_radius()
+            app.settings().scenario.obstacles.len(),
+            app.settings().scenario.unsafe_radius()
         ))
         .weak(),
     );
@@ -199,18 +199,18 @@ fn world_slider(
     name: &str,
     field: fn(&mut Scenario) -> &mut f64,
 ) {
-    let mut s = app.state.scenario.clone();
+    let mut s = app.settings().scenario.clone();
     let mut v = *field(&mut s);
     let resp = ui.add(egui::Slider::new(&mut v, range).text(label));
     if resp.changed() {
         *field(&mut s) = v;
         match s.validate() {
-            Ok(()) => app.state.scenario = s,
+            Ok(()) => app.settings_mut().scenario = s,
             Err(e) => app.refuse(format!("refused: {e}")),
         }
     }
     if resp.drag_stopped() || (resp.changed() && !resp.dragged()) {
-        let v = *field(&mut app.state.scenario);
+        let v = *field(&mut app.settings_mut().scenario);
         app.world_changed(&format!("{name} {v:.2}"));
     }
 }
@@ -218,21 +218,21 @@ fn world_slider(
 fn layer_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Layers");
     egui::ComboBox::from_label("heatmap")
-        .selected_text(app.layer.label())
+        .selected_text(app.layer().label())
         .show_ui(ui, |ui| {
             for l in Layer::ALL {
-                ui.selectable_value(&mut app.layer, l, l.label());
+                ui.selectable_value(app.layer_mut(), l, l.label());
             }
         });
-    if app.fields.kind == crate::pinn::ValueKind::Safety {
-        ui.checkbox(&mut app.show_contour, "V_nn = 0 contour");
+    if app.fields().kind == crate::pinn::ValueKind::Safety {
+        ui.checkbox(app.overlays_mut().0, "V_nn = 0 contour");
     }
-    ui.checkbox(&mut app.show_arrows, "learned control field");
+    ui.checkbox(app.overlays_mut().1, "learned control field");
 }
 
 fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Training");
-    let mut preset = app.state.preset;
+    let mut preset = app.settings().preset;
     let name = |p: Preset| p.name();
     egui::ComboBox::from_label("preset")
         .selected_text(name(preset))
@@ -241,19 +241,19 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.selectable_value(&mut preset, p, name(p));
             }
         });
-    if preset != app.state.preset {
+    if preset != app.settings().preset {
         let c = crate::pinn::TrainConfig::preset(preset);
-        app.state.preset = preset;
-        app.state.epochs = c.epochs;
-        app.state.lr = c.lr;
-        app.state.n_collocation = c.sampling.n_collocation;
-        app.state.n_boundary = c.sampling.n_boundary;
+        app.settings_mut().preset = preset;
+        app.settings_mut().epochs = c.epochs;
+        app.settings_mut().lr = c.lr;
+        app.settings_mut().n_collocation = c.sampling.n_collocation;
+        app.settings_mut().n_boundary = c.sampling.n_boundary;
     }
     ui.horizontal(|ui| {
         ui.label("epochs");
-        ui.add(egui::DragValue::new(&mut app.state.epochs).range(1..=100_000));
+        ui.add(egui::DragValue::new(&mut app.settings_mut().epochs).range(1..=100_000));
         ui.label("lr");
-        let mut lr = app.state.lr;
+        let mut lr = app.settings().lr;
         if ui
             .add(
                 egui::DragValue::new(&mut lr)
@@ -263,31 +263,35 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             )
             .changed()
         {
-            app.state.lr = lr;
+            app.settings_mut().lr = lr;
         }
     });
     ui.horizontal(|ui| {
         ui.label("N_c");
-        ui.add(egui::DragValue::new(&mut app.state.n_collocation).range(100..=50_000));
+        ui.add(egui::DragValue::new(&mut app.settings_mut().n_collocation).range(100..=50_000));
         ui.label("N_b");
-        ui.add(egui::DragValue::new(&mut app.state.n_boundary).range(0..=50_000));
+        ui.add(egui::DragValue::new(&mut app.settings_mut().n_boundary).range(0..=50_000));
     });
     ui.horizontal(|ui| {
-        ui.checkbox(&mut app.live_retrain, "live retrain")
+        ui.checkbox(app.live_retrain_mut().0, "live retrain")
             .on_hover_text(
                 "after every edit, train on from the current weights for this many steps",
             );
         ui.add_enabled(
-            app.live_retrain,
-            egui::DragValue::new(&mut app.retrain_steps)
+            app.live_retrain().0,
+            egui::DragValue::new(app.live_retrain_mut().1)
                 .range(1..=20_000)
                 .suffix(" steps"),
         );
     });
     ui.horizontal(|ui| {
-        let label = if app.train.training { "Pause" } else { "Train" };
+        let label = if app.train_view().training {
+            "Pause"
+        } else {
+            "Train"
+        };
         if ui.button(label).clicked() {
-            if app.train.training {
+            if app.train_view().training {
                 app.pause_training();
             } else {
                 app.start_training();
@@ -304,10 +308,10 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             app.reset_training();
         }
     });
-    let epoch = app.train.epoch;
-    let target = app.train.target.max(app.state.epochs).max(1);
-    let rate = app.train.epochs_per_s;
-    let eta = if app.train.training && rate > 0.0 && epoch < target {
+    let epoch = app.train_view().epoch;
+    let target = app.train_view().target.max(app.settings().epochs).max(1);
+    let rate = app.train_view().epochs_per_s;
+    let eta = if app.train_view().training && rate > 0.0 && epoch < target {
         format!(", ETA {:.0} s", (target - epoch) as f64 / rate)
     } else {
         String::new()
@@ -316,21 +320,21 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         egui::ProgressBar::new((epoch as f32 / target as f32).min(1.0))
             .text(format!("epoch {epoch} / {target}{eta}")),
     );
-    if app.train.training {
+    if app.train_view().training {
         ui.label(
             RichText::new(format!(
                 "{rate:.1} epochs/s in the worker ({:.1} ms a step)",
-                app.train.step_ms
+                app.train_view().step_ms
             ))
             .weak(),
         );
     }
-    if let Some(msg) = app.worker.stopped() {
+    if let Some(msg) = app.worker_client().stopped() {
         ui.label(RichText::new(msg).color(Color32::from_rgb(230, 80, 60)));
     }
-    if !app.train.history.is_empty() {
-        let h = &app.train.history;
-        let c = super::train_config(&app.state);
+    if !app.train_view().history.is_empty() {
+        let h = &app.train_view().history;
+        let c = super::train_config(app.settings());
         if c.model.kind == crate::pinn::ValueKind::Reach {
             // NeuroHJR-T's two figures: the Bellman fit and the mean learned time.
             let series = [
@@ -424,17 +428,17 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Run");
     ui.horizontal(|ui| {
         for c in ControllerKind::ALL {
-            let mut on = app.run_settings.controllers.contains(&c);
+            let mut on = app.run_settings().controllers.contains(&c);
             if ui.checkbox(&mut on, c.name()).changed() {
-                let was = app.run_settings.controllers.clone();
-                app.run_settings.controllers = ControllerKind::ALL
+                let was = app.run_settings().controllers.clone();
+                app.run_settings_mut().controllers = ControllerKind::ALL
                     .into_iter()
                     .filter(|k| if *k == c { on } else { was.contains(k) })
                     .collect();
             }
         }
     });
-    let rs = &mut app.run_settings;
+    let rs = app.run_settings_mut();
     ui.horizontal(|ui| {
         egui::ComboBox::from_label("grid method")
             .selected_text(rs.hjr_method.name())
@@ -471,12 +475,16 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         if ui.button("Run").clicked() {
             app.run_now();
         }
-        let label = if app.runs.playing { "Pause" } else { "Play" };
+        let label = if app.runs_state().playing {
+            "Pause"
+        } else {
+            "Play"
+        };
         if ui.button(label).on_hover_text("play / pause").clicked() {
-            app.runs.toggle_play();
+            app.runs_state_mut().toggle_play();
         }
         if ui.button("Step").on_hover_text("advance 1 s").clicked() {
-            let r = &mut app.runs;
+            let r = app.runs_state_mut();
             r.playing = false;
             r.playhead = if r.playhead.is_finite() {
                 r.playhead + 1.0
@@ -485,16 +493,16 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             };
         }
         if ui.button("Rewind").on_hover_text("back to t = 0").clicked() {
-            app.runs.playhead = 0.0;
+            app.runs_state_mut().playhead = 0.0;
         }
         ui.add(
-            egui::Slider::new(&mut app.runs.speed, 0.5..=40.0)
+            egui::Slider::new(&mut app.runs_state_mut().speed, 0.5..=40.0)
                 .text("speed")
                 .logarithmic(true),
         );
     });
-    if !app.runs.runs.is_empty() {
-        let t = app.runs.playhead.min(app.runs.end_time());
+    if !app.runs_state().runs.is_empty() {
+        let t = app.runs_state().playhead.min(app.runs_state().end_time());
         ui.label(format!("t = {t:.1} s"));
         egui::Grid::new("metrics").striped(true).show(ui, |ui| {
             for h in [
@@ -510,7 +518,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.strong(h);
             }
             ui.end_row();
-            for (c, rec) in &app.runs.runs {
+            for (c, rec) in &app.runs_state().runs {
                 let m = &rec.metrics;
                 ui.colored_label(kind_color(*c), c.name());
                 reached_label(ui, m);
@@ -556,7 +564,7 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Monte Carlo (this world)");
     ui.horizontal(|ui| {
         ui.label("runs");
-        ui.add(egui::DragValue::new(&mut app.runs.mc_runs).range(1..=1000));
+        ui.add(egui::DragValue::new(&mut app.runs_state_mut().mc_runs).range(1..=1000));
         if ui.button("Start").clicked() {
             app.start_monte_carlo();
         }
@@ -564,7 +572,7 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             app.sensor_sweep();
         }
     });
-    if let Some(mc) = &app.runs.mc {
+    if let Some(mc) = &app.runs_state().mc {
         let done = mc.results.len();
         ui.add(
             egui::ProgressBar::new(done as f32 / mc.runs.max(1) as f32)
@@ -622,13 +630,13 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             ));
         }
     }
-    if !app.runs.sweep.is_empty() {
+    if !app.runs_state().sweep.is_empty() {
         egui::Grid::new("sweep").striped(true).show(ui, |ui| {
             for h in ["ρ m", "method", "reached", "time s", "length m"] {
                 ui.strong(h);
             }
             ui.end_row();
-            for row in &app.runs.sweep {
+            for row in &app.runs_state().sweep {
                 let m = &row.metrics;
                 ui.label(format!("{:.0}", row.radius));
                 ui.label(row.kind.name());
@@ -651,14 +659,14 @@ fn json_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                     .small(),
             );
             ui.add(
-                egui::TextEdit::multiline(&mut app.json_text)
+                egui::TextEdit::multiline(app.json_text_mut())
                     .code_editor()
                     .desired_rows(8)
                     .desired_width(f32::INFINITY),
             );
             ui.horizontal(|ui| {
                 if ui.button("Apply").clicked() {
-                    let text = app.json_text.clone();
+                    let text = app.json_text_mut().clone();
                     if text.len() > 1024 * 1024 {
                         app.refuse("refused: more than 1 MiB of text");
                     } else {
@@ -666,7 +674,7 @@ fn json_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                     }
                 }
                 if ui.button("Revert").clicked() {
-                    app.json_text = app.state.scenario.to_json();
+                    *app.json_text_mut() = app.settings().scenario.to_json();
                 }
             });
         });

@@ -123,19 +123,19 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
     let bar_w = 70.0;
     let area = Rect::from_min_max(avail.min, pos2(avail.max.x - bar_w, avail.max.y));
     let resp = ui.allocate_rect(area, Sense::click_and_drag());
-    let s = app.state.scenario.clone();
+    let s = app.settings().scenario.clone();
     let [w, h] = s.world;
     let base = (area.width() / w as f32).min(area.height() / h as f32) * 0.96;
-    let center = app.view.center.unwrap_or([w / 2.0, h / 2.0]);
+    let center = app.view_state().center.unwrap_or([w / 2.0, h / 2.0]);
     let xf = Xf {
         c: area.center(),
         center,
-        scale: base * app.view.zoom,
+        scale: base * app.view_state().zoom,
     };
     let world_rect = Rect::from_two_pos(xf.to_screen([0.0, 0.0]), xf.to_screen([w, h]));
-    app.io.shot_rect = Some(area);
-    if app.view.logged_rect != Some(world_rect) {
-        app.view.logged_rect = Some(world_rect);
+    app.set_shot_rect(area);
+    if app.view_state().logged_rect != Some(world_rect) {
+        app.view_state_mut().logged_rect = Some(world_rect);
         log_line(&format!(
             "view {:.1} {:.1} {:.1} {:.1} world {} {}",
             world_rect.left(),
@@ -161,21 +161,21 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
         );
     }
     // Re-read: the drag may have moved things this frame.
-    let s = app.state.scenario.clone();
-    if app.show_contour {
+    let s = app.settings().scenario.clone();
+    if app.overlays().0 {
         let stroke = Stroke::new(1.6, Color32::BLACK);
-        for seg in &app.fields.contour {
+        for seg in &app.fields().contour {
             painter.line_segment([xf.to_screen(seg[0]), xf.to_screen(seg[1])], stroke);
         }
     }
-    if app.show_arrows && !app.fields.u_net.is_empty() {
-        let n = app.fields.n;
+    if app.overlays().1 && !app.fields().u_net.is_empty() {
+        let n = app.fields().n;
         let step = (n / 16).max(1);
         let g = crate::hjr::Grid::new(s.world, n);
         let stroke = Stroke::new(1.0, Color32::from_rgb(20, 20, 20));
         for j in (step / 2..n).step_by(step) {
             for i in (step / 2..n).step_by(step) {
-                let u = app.fields.u_net[j * n + i];
+                let u = app.fields().u_net[j * n + i];
                 let p = g.node(i, j);
                 let v = Vec2::new(u[0] as f32, -u[1] as f32) * xf.len(1.0);
                 painter.arrow(xf.to_screen(p), v, stroke);
@@ -190,8 +190,8 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
         .runs
         .iter()
         .find(|(k, _)| *k == ControllerKind::NeuroHjr)
-        .or(app.runs.runs.first());
-    let known = focus.map(|(_, r)| sensed_by(r, app.runs.playhead, s.obstacles.len()));
+        .or(app.runs_state().runs.first());
+    let known = focus.map(|(_, r)| sensed_by(r, app.runs_state().playhead, s.obstacles.len()));
     for (k, o) in s.obstacles.iter().enumerate() {
         let c = xf.to_screen(*o);
         let seen = known
@@ -212,7 +212,7 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
         };
         painter.circle(c, xf.len(rd), fill, Stroke::new(1.0, edge));
         painter.circle_filled(c, xf.len(s.obstacle_radius), body);
-        if app.view.drag == Some(Drag::Obstacle(k)) {
+        if app.view_state().drag == Some(Drag::Obstacle(k)) {
             painter.circle_stroke(c, xf.len(rd) + 2.0, Stroke::new(2.0, Color32::YELLOW));
         }
     }
@@ -239,8 +239,8 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
 
     // Trajectories, coloured by the active mode; vehicles at the playhead with their sensor.
     // Grid HJR first (wider), NeuroHJR on top where the two share a path.
-    let playhead = app.runs.playhead;
-    for (c, rec) in app.runs.runs.iter().rev() {
+    let playhead = app.runs_state().playhead;
+    for (c, rec) in app.runs_state().runs.iter().rev() {
         for win in rec.trace.windows(2) {
             let (a, b) = (&win[0], &win[1]);
             if b.t > playhead + 1e-9 {
@@ -285,7 +285,7 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
             let p = xf.to_screen(st.p);
             painter.circle_stroke(
                 p,
-                xf.len(app.state.sensor_range),
+                xf.len(app.settings().sensor_range),
                 Stroke::new(1.0, kind_color(*c).gamma_multiply(0.7)),
             );
             painter.circle(p, 5.0, kind_color(*c), Stroke::new(1.0, Color32::BLACK));
@@ -344,11 +344,11 @@ fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
             && let Some(p) = pointer
         {
             let before = xf.to_world(p);
-            let z = (app.view.zoom * (scroll * 0.002).exp()).clamp(0.5, 20.0);
-            let scale = xf.scale / app.view.zoom * z;
-            app.view.zoom = z;
+            let z = (app.view_state().zoom * (scroll * 0.002).exp()).clamp(0.5, 20.0);
+            let scale = xf.scale / app.view_state().zoom * z;
+            app.view_state_mut().zoom = z;
             // Keep the world point under the pointer fixed.
-            app.view.center = Some([
+            app.view_state_mut().center = Some([
                 before[0] - f64::from((p.x - xf.c.x) / scale),
                 before[1] + f64::from((p.y - xf.c.y) / scale),
             ]);
@@ -362,32 +362,32 @@ fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
             .or(resp.interact_pointer_pos())
     {
         let wp = xf.to_world(p);
-        app.view.drag = Some(if app.view.tool == Tool::Move {
-            hit(&app.state.scenario, wp, pick).unwrap_or(Drag::Pan)
+        app.view_state_mut().drag = Some(if app.view_state().tool == Tool::Move {
+            hit(&app.settings().scenario, wp, pick).unwrap_or(Drag::Pan)
         } else {
             Drag::Pan
         });
-        app.view.drag_from = match app.view.drag {
-            Some(Drag::Start) => app.state.scenario.start,
-            Some(Drag::Goal) => app.state.scenario.goal,
-            Some(Drag::Obstacle(i)) => app.state.scenario.obstacles[i],
+        app.view_state_mut().drag_from = match app.view_state().drag {
+            Some(Drag::Start) => app.settings().scenario.start,
+            Some(Drag::Goal) => app.settings().scenario.goal,
+            Some(Drag::Obstacle(i)) => app.settings().scenario.obstacles[i],
             _ => wp,
         };
     }
     if resp.dragged_by(egui::PointerButton::Primary)
-        && let (Some(d), Some(p)) = (app.view.drag, resp.interact_pointer_pos())
+        && let (Some(d), Some(p)) = (app.view_state().drag, resp.interact_pointer_pos())
     {
         let wp = xf.to_world(p);
         if d == Drag::Pan {
             let delta = resp.drag_delta();
-            let c = app.view.center.unwrap_or(xf.center);
-            app.view.center = Some([
+            let c = app.view_state().center.unwrap_or(xf.center);
+            app.view_state_mut().center = Some([
                 c[0] - f64::from(delta.x / xf.scale),
                 c[1] + f64::from(delta.y / xf.scale),
             ]);
         } else {
             // Live preview: move only where the world stays valid.
-            let mut s = app.state.scenario.clone();
+            let mut s = app.settings().scenario.clone();
             match d {
                 Drag::Start => s.start = wp,
                 Drag::Goal => s.goal = wp,
@@ -403,26 +403,26 @@ fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
             } else {
                 match s.validate() {
                     // Heavy fields follow on release (`world_changed`).
-                    Ok(()) => app.state.scenario = s,
+                    Ok(()) => app.settings_mut().scenario = s,
                     Err(e) => app.refuse(format!("refused: {e}")),
                 }
             }
         }
     }
     if resp.drag_stopped() {
-        let d = app.view.drag.take();
-        let s = &app.state.scenario;
+        let d = app.view_state_mut().drag.take();
+        let s = &app.settings().scenario;
         let what = match d {
-            Some(Drag::Start) if s.start != app.view.drag_from => {
+            Some(Drag::Start) if s.start != app.view_state().drag_from => {
                 Some(format!("move start to {}", fmt_point(s.start)))
             }
-            Some(Drag::Goal) if s.goal != app.view.drag_from => {
+            Some(Drag::Goal) if s.goal != app.view_state().drag_from => {
                 Some(format!("move goal to {}", fmt_point(s.goal)))
             }
             Some(Drag::Obstacle(i)) => s
                 .obstacles
                 .get(i)
-                .filter(|o| **o != app.view.drag_from)
+                .filter(|o| **o != app.view_state().drag_from)
                 .map(|o| format!("move obstacle {i} to {}", fmt_point(*o))),
             _ => None,
         };
@@ -434,16 +434,18 @@ fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
         && let Some(p) = resp.interact_pointer_pos()
     {
         let wp = xf.to_world(p);
-        match app.view.tool {
+        match app.view_state().tool {
             Tool::Move | Tool::Add => {
-                if app.view.tool == Tool::Move && hit(&app.state.scenario, wp, pick).is_some() {
+                if app.view_state().tool == Tool::Move
+                    && hit(&app.settings().scenario, wp, pick).is_some()
+                {
                     return;
                 }
-                if !app.state.scenario.contains(wp) {
+                if !app.settings().scenario.contains(wp) {
                     app.refuse("refused: obstacles must lie inside the world");
                     return;
                 }
-                let mut s = app.state.scenario.clone();
+                let mut s = app.settings().scenario.clone();
                 s.obstacles.push(wp);
                 let n = s.obstacles.len() - 1;
                 app.commit_scenario(s, &format!("add obstacle {n} at {}", fmt_point(wp)));
@@ -459,8 +461,8 @@ fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
 }
 
 fn delete_at(app: &mut NeuroHjrApp, wp: Point, pick: f64) {
-    if let Some(Drag::Obstacle(i)) = hit(&app.state.scenario, wp, pick) {
-        let mut s = app.state.scenario.clone();
+    if let Some(Drag::Obstacle(i)) = hit(&app.settings().scenario, wp, pick) {
+        let mut s = app.settings().scenario.clone();
         s.obstacles.remove(i);
         app.commit_scenario(s, &format!("delete obstacle {i}"));
     }
@@ -468,14 +470,14 @@ fn delete_at(app: &mut NeuroHjrApp, wp: Point, pick: f64) {
 
 fn colour_bar(app: &NeuroHjrApp, ui: &Ui, rect: Rect) {
     let painter = ui.painter_at(rect);
-    if app.layer == Layer::None || app.texture_layer() != Some(app.layer) {
+    if app.layer() == Layer::None || app.texture_layer() != Some(app.layer()) {
         return;
     }
     let bar = Rect::from_min_max(
         pos2(rect.left() + 8.0, rect.top() + 30.0),
         pos2(rect.left() + 24.0, rect.bottom() - 30.0),
     );
-    let (lo, hi) = app.fields.range;
+    let (lo, hi) = app.fields().range;
     let steps = 64;
     for k in 0..steps {
         let t0 = k as f32 / steps as f32;
@@ -485,7 +487,7 @@ fn colour_bar(app: &NeuroHjrApp, ui: &Ui, rect: Rect) {
             pos2(bar.left(), bar.top() + bar.height() * t0),
             pos2(bar.right(), bar.top() + bar.height() * t1 + 0.5),
         );
-        painter.rect_filled(r, 0.0, heat::color_of(app.layer, v, (lo, hi)));
+        painter.rect_filled(r, 0.0, heat::color_of(app.layer(), v, (lo, hi)));
     }
     let font = FontId::proportional(10.0);
     let col = ui.visuals().text_color();
@@ -501,7 +503,7 @@ fn colour_bar(app: &NeuroHjrApp, ui: &Ui, rect: Rect) {
     painter.text(
         pos2(rect.left() + 4.0, rect.top() + 14.0),
         Align2::LEFT_CENTER,
-        match app.layer {
+        match app.layer() {
             Layer::GridT | Layer::TNet => "T (s)",
             Layer::Error => "|ΔV| (m)",
             Layer::TError => "|ΔT| (s)",
@@ -583,19 +585,19 @@ fn hover(app: &NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
     let Some(p) = resp.hover_pos() else {
         return;
     };
-    if app.view.drag.is_some() {
+    if app.view_state().drag.is_some() {
         return;
     }
     let wp = xf.to_world(p);
-    let s = &app.state.scenario;
+    let s = &app.settings().scenario;
     if !s.contains(wp) {
         return;
     }
-    let clip = super::train_config(&app.state).sampling.value_clip;
+    let clip = super::train_config(app.settings()).sampling.value_clip;
     let vt = v_true(wp, s, clip);
     let mut tip = format!("x {:.2} m, y {:.2} m", wp[0], wp[1]);
     tip.push_str(&format!("\nV_true {vt:.3}"));
-    if let Some(w) = &app.train.weights {
+    if let Some(w) = &app.train_view().weights {
         let (u, v) = w.eval(wp);
         tip.push_str(&format!(
             "\nV_nn {v:.3}   |ΔV| {:.3}\nu_nn ({:.2}, {:.2})",
@@ -609,7 +611,7 @@ fn hover(app: &NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
         .fields
         .grid_t
         .as_ref()
-        .filter(|(v, _)| *v == app.scenario_version)
+        .filter(|(v, _)| *v == app.scenario_version())
     {
         let t = g.interpolate(wp);
         if t.is_finite() {

@@ -502,63 +502,52 @@ fn plots(rows: &[ScalingRow], out: &Path) -> Result<(), String> {
     crate::report::plots::font()?;
     let e = |e: DrawingAreaErrorKind<_>| e.to_string();
     let s1 = |r: &ScalingRow| r.measurement == "solve" && r.seed == 0;
-    {
-        let path = out.join(PLOTS[0]);
-        let root = BitMapBackend::new(&path, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(e)?;
-        let d = series(rows, |r| {
-            s1(r).then(|| (r.method.clone(), r.nodes as f64, r.median_ms))
-        });
-        chart(
-            &root,
+    let s1_solve = series(rows, |r| {
+        s1(r).then(|| (r.method.clone(), r.nodes as f64, r.median_ms))
+    });
+    let by_count = series(rows, |r| {
+        (r.measurement == "solve" && r.seed != 0)
+            .then(|| (r.method.clone(), r.obstacles as f64, r.median_ms))
+    });
+    let network = series(rows, |r| {
+        let name = match r.measurement {
+            "train_epoch" => "NeuroHJR training epoch (13000 points)".to_string(),
+            "policy_query" => "NeuroHJR policy query (u, V, grad V)".to_string(),
+            "replan" => format!("grid HJR replan ({} nodes)", r.nodes),
+            _ => return None,
+        };
+        Some((name, r.obstacles as f64, r.median_ms))
+    });
+    for (name, title, x_desc, data) in [
+        (
+            PLOTS[0],
             "Grid solve time against grid size (scenario-1, 10 obstacles)",
             "nodes per axis",
-            "ms (log)",
-            true,
-            &d,
-            SeriesLabelPosition::UpperLeft,
-        )?;
-        root.present().map_err(e)?;
-    }
-    {
-        let path = out.join(PLOTS[1]);
-        let root = BitMapBackend::new(&path, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(e)?;
-        let d = series(rows, |r| {
-            (r.measurement == "solve" && r.seed != 0)
-                .then(|| (r.method.clone(), r.obstacles as f64, r.median_ms))
-        });
-        chart(
-            &root,
+            &s1_solve,
+        ),
+        (
+            PLOTS[1],
             "Grid solve time against obstacles (181 nodes)",
             "obstacles",
-            "ms (log)",
-            true,
-            &d,
-            SeriesLabelPosition::UpperLeft,
-        )?;
-        root.present().map_err(e)?;
-    }
-    {
-        let path = out.join(PLOTS[2]);
-        let root = BitMapBackend::new(&path, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(e)?;
-        let d = series(rows, |r| {
-            let name = match r.measurement {
-                "train_epoch" => "NeuroHJR training epoch (13000 points)".to_string(),
-                "policy_query" => "NeuroHJR policy query (u, V, grad V)".to_string(),
-                "replan" => format!("grid HJR replan ({} nodes)", r.nodes),
-                _ => return None,
-            };
-            Some((name, r.obstacles as f64, r.median_ms))
-        });
-        chart(
-            &root,
+            &by_count,
+        ),
+        (
+            PLOTS[2],
             "Network and replanning cost against obstacles",
             "obstacles",
+            &network,
+        ),
+    ] {
+        let path = out.join(name);
+        let root = BitMapBackend::new(&path, (900, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(e)?;
+        chart(
+            &root,
+            title,
+            x_desc,
             "ms (log)",
             true,
-            &d,
+            data,
             SeriesLabelPosition::UpperLeft,
         )?;
         root.present().map_err(e)?;

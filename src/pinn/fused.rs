@@ -120,6 +120,24 @@ fn matmul(dst: &mut [f32], lhs: Mat<'_>, rhs: Mat<'_>, accumulate: bool) {
     }
 }
 
+/// t_k = s ⊙ a_k in place, s = 1 − h² of the same point: `hs` the chunk's c rows of h, `ts` the
+/// 2c rows [a_x; a_y] (each d wide).
+#[inline(always)]
+fn through_slope(hs: &[f32], ts: &mut [f32], c: usize, d: usize) {
+    let (tx, ty) = ts.split_at_mut(c * d);
+    for ((h, rx), ry) in hs
+        .chunks_exact(d)
+        .zip(tx.chunks_exact_mut(d))
+        .zip(ty.chunks_exact_mut(d))
+    {
+        for j in 0..d {
+            let s = 1.0 - h[j] * h[j];
+            rx[j] *= s;
+            ry[j] *= s;
+        }
+    }
+}
+
 /// The network as plain arrays: hidden layers, then the two heads side by side
 /// (`[W_control | W_value]`, d × 3).
 #[derive(Debug, Clone)]
@@ -354,18 +372,15 @@ impl FusedNet {
                     }
                 }
                 if tangents {
+                    // a_k = scale_k · W[k, :] for every point, then t_k = s ⊙ a_k below.
                     let (tx, ty) = ts.split_at_mut(c * d);
-                    for ((h, rx), ry) in hs
-                        .chunks_exact(d)
-                        .zip(tx.chunks_exact_mut(d))
-                        .zip(ty.chunks_exact_mut(d))
-                    {
+                    for (rx, ry) in tx.chunks_exact_mut(d).zip(ty.chunks_exact_mut(d)) {
                         for j in 0..d {
-                            let s = 1.0 - h[j] * h[j];
-                            rx[j] = s * sx * w0[j];
-                            ry[j] = s * sy * w1[j];
+                            rx[j] = sx * w0[j];
+                            ry[j] = sy * w1[j];
                         }
                     }
+                    through_slope(hs, ts, c, d);
                 }
             } else {
                 let d_in = layer.d_in;
@@ -382,18 +397,7 @@ impl FusedNet {
                     }
                 }
                 if tangents {
-                    let (tx, ty) = ts.split_at_mut(c * d);
-                    for ((h, rx), ry) in hs
-                        .chunks_exact(d)
-                        .zip(tx.chunks_exact_mut(d))
-                        .zip(ty.chunks_exact_mut(d))
-                    {
-                        for j in 0..d {
-                            let s = 1.0 - h[j] * h[j];
-                            rx[j] *= s;
-                            ry[j] *= s;
-                        }
-                    }
+                    through_slope(hs, ts, c, d);
                 }
             }
         }

@@ -148,10 +148,11 @@ pub fn run(only: Option<&str>, emit: &mut dyn FnMut(String)) -> Result<(), Unkno
 }
 
 /// The PINN benchmarks on scenario-1: one full-batch training step on the paper's 13 000 points
-/// (forward with tangents, backward, Adam), one control query, and V on a 128 × 128 grid.
+/// (forward with tangents, backward, Adam), one control query, and V on a 128 × 128 grid (the
+/// batched evaluation behind the heatmap, `neurohjr value` and the reach refresh).
 pub fn pinn_benches() -> Vec<Bench> {
     use crate::pinn::{Preset, TrainConfig, Trainer};
-    use burn::tensor::{Device, Tensor, TensorData};
+    use burn::tensor::Device;
     let s = Scenario::builtin("scenario-1").unwrap_or_default();
     let mut cfg = TrainConfig::preset(Preset::Paper);
     cfg.batch = None;
@@ -165,8 +166,8 @@ pub fn pinn_benches() -> Vec<Bench> {
     let device = Device::flex();
     let model = weights.to_model(&device);
     let n = 128;
-    let grid: Vec<f32> = (0..n * n)
-        .flat_map(|k| {
+    let grid: Vec<[f32; 2]> = (0..n * n)
+        .map(|k| {
             let (i, j) = (k % n, k / n);
             [
                 (i as f64 * s.world[0] / (n - 1) as f64) as f32,
@@ -196,9 +197,7 @@ pub fn pinn_benches() -> Vec<Bench> {
             runs: 9,
             warmup: true,
             work: Box::new(move || {
-                let p = Tensor::<2>::from_data(TensorData::new(grid.clone(), [n * n, 2]), &device);
-                let f = model.forward(p, false);
-                std::hint::black_box(f.v.into_data());
+                std::hint::black_box(model.values_at(&grid));
             }),
         },
     ]
@@ -211,28 +210,39 @@ pub fn reach_benches() -> Vec<Bench> {
     use crate::pinn::{Preset, TrainConfig, Trainer};
     let s = Scenario::builtin("scenario-1").unwrap_or_default();
     let cfg = TrainConfig::preset(Preset::Reach);
-    let (Ok(mut stepper), Ok(mut refresher)) =
-        (Trainer::new(&s, cfg, None), Trainer::new(&s, cfg, None))
-    else {
-        return Vec::new();
+    // Each trainer is built by its bench's untimed warm-up (so `--only` one builds one), and
+    // taken past the first refresh, so that the step bench times steps only.
+    let world = s.clone();
+    let ready = move || {
+        Trainer::new(&world, cfg, None).ok().map(|mut t| {
+            t.step(1);
+            t
+        })
     };
-    // Past the first refresh, so that the step bench times steps only.
-    stepper.step(1);
-    refresher.step(1);
+    let ready_too = ready.clone();
+    let mut stepper: Option<Trainer> = None;
+    let mut refresher: Option<Trainer> = None;
+    let points = cfg.sampling.n_collocation + cfg.sampling.n_boundary;
     vec![
         Bench {
             name: "reach_step_1024".into(),
             runs: 21,
             warmup: true,
-            work: Box::new(move || {
-                std::hint::black_box(stepper.step(1));
+            work: Box::new(move || match &mut stepper {
+                Some(t) => {
+                    std::hint::black_box(t.step(1));
+                }
+                None => stepper = ready(),
             }),
         },
         Bench {
-            name: format!("reach_refresh_{}", refresher.points()),
+            name: format!("reach_refresh_{points}"),
             runs: 5,
             warmup: true,
-            work: Box::new(move || refresher.refresh_now()),
+            work: Box::new(move || match &mut refresher {
+                Some(t) => t.refresh_now(),
+                None => refresher = ready_too(),
+            }),
         },
         Bench {
             name: "reach_train".into(),

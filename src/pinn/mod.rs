@@ -15,7 +15,7 @@ pub use controller::{
     CHECK_DIRECTIONS, ControlSource, Engage, NeuroHjrController, NeuroHjrSettings, ReachController,
     ReachControllerSettings, SwitchRule, network_controller, safety_check,
 };
-pub use fused::{FusedNet, NetGrads, OutputGrads, Outputs, tanh_fast};
+pub use fused::{FusedNet, NetGrads, OutputGrads, Outputs, Tape, tanh_fast};
 pub use loss::{Batch, LossComponents, LossWeights, losses, losses_of, v_true};
 pub use model::{Dense, Forward, PinnModel};
 pub use reach::{

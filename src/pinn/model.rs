@@ -96,22 +96,25 @@ impl PinnModel {
         p.mul(s).sub_scalar(1.0)
     }
 
-    /// V (the raw value-head output) and u at `points` (metres), by batched forward passes in
-    /// chunks, so that many points need no more memory than a few: flat `v` [N] and `u` [2N]. A
-    /// read-back failure (not expected on the CPU backend) gives NaN rather than short vectors.
+    /// V (the raw value-head output) and u at `points` (metres), by the fused forward pass
+    /// ([`super::FusedNet`], the trainer's) in chunks, so that many points need no more memory
+    /// than a few: flat `v` [N] and `u` [2N]. A read-back failure of the weights (not expected on
+    /// the CPU backend) gives NaN rather than short vectors.
     pub fn values_at(&self, points: &[[f32; 2]]) -> (Vec<f32>, Vec<f32>) {
         const CHUNK: usize = 16_384;
-        let device = self.value.w.val().device();
+        let Ok(net) = super::FusedNet::from_model(self) else {
+            return (
+                vec![f32::NAN; points.len()],
+                vec![f32::NAN; 2 * points.len()],
+            );
+        };
         let mut v = Vec::with_capacity(points.len());
         let mut u = Vec::with_capacity(2 * points.len());
+        let mut tape = super::Tape::default();
         for chunk in points.chunks(CHUNK) {
-            let flat: Vec<f32> = chunk.iter().flatten().copied().collect();
-            let p = Tensor::<2>::from_data(TensorData::new(flat, [chunk.len(), 2]), &device);
-            let f = self.forward(p, false);
-            let vs = f.v.into_data().try_to_vec::<f32>().unwrap_or_default();
-            let us = f.u.into_data().try_to_vec::<f32>().unwrap_or_default();
-            v.extend((0..chunk.len()).map(|k| vs.get(k).copied().unwrap_or(f32::NAN)));
-            u.extend((0..2 * chunk.len()).map(|k| us.get(k).copied().unwrap_or(f32::NAN)));
+            let out = net.forward_into(chunk, false, &mut tape);
+            v.extend_from_slice(&out.v);
+            u.extend_from_slice(&out.u);
         }
         (v, u)
     }

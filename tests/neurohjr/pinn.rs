@@ -496,8 +496,10 @@ fn reach_time_is_t0_factored_and_its_gradient_matches_finite_differences() {
     let w = t.weights().unwrap();
     let b = w.barrier.clone().unwrap();
     // T ≥ T₀ everywhere, 0 on the goal; ∇T (tangents, the factor, the barrier) against central
-    // differences of T (f32 network: tolerance 2e-3 s/m relative to |∇T|₁ ≈ 1).
-    let h = 1e-3;
+    // differences of T (f32 network: tolerance 2e-3 s/m relative to |∇T|₁ ≈ 1). The step is 1 cm:
+    // T's f32 rounding (≈ 6e-8 · T, T up to ~110 s inside a slow disc) over 2h stays below 4e-4
+    // s/m, where h = 1 mm let it reach 0.01 at a point where h = 1 cm agrees to 7e-4.
+    let h = 1e-2;
     let mut compared = 0;
     for k in 0..60 {
         let p = [1.0 + 0.71 * k as f64 % 43.0, 2.0 + 1.37 * k as f64 % 42.0];

@@ -31,6 +31,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Solve the minimum-time value T on a grid and write it as CSV.
+    #[command(allow_negative_numbers = true)]
     Solve {
         /// Scenario JSON file.
         #[arg(long)]
@@ -46,6 +47,7 @@ enum Command {
         out: PathBuf,
     },
     /// Simulate one run and print its metrics.
+    #[command(allow_negative_numbers = true)]
     Simulate {
         /// Scenario JSON file.
         #[arg(long)]
@@ -80,6 +82,7 @@ enum Command {
         engage: Engage,
     },
     /// Train the NeuroHJR network on a scenario and save the weights (JSON).
+    #[command(allow_negative_numbers = true)]
     Train {
         /// Scenario JSON file.
         #[arg(long)]
@@ -98,6 +101,7 @@ enum Command {
         out: PathBuf,
     },
     /// Write the network's V on the node grid (same layout as `solve`).
+    #[command(allow_negative_numbers = true)]
     Value {
         /// Model file from `train`.
         #[arg(long)]
@@ -113,6 +117,7 @@ enum Command {
     /// verification. Writes Markdown and CSV into --out and prints the Markdown.
     Reproduce(ReproduceArgs),
     /// Write a built-in or random scenario as JSON.
+    #[command(allow_negative_numbers = true)]
     Scenario {
         /// Built-in name: scenario-1 | scenario-2 | scenario-3, or one of the hard worlds: wall |
         /// u-trap | dense-30 | goal-cluster.
@@ -132,6 +137,7 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Run the benchmarks; one JSON object per line.
+    #[command(allow_negative_numbers = true)]
     Bench {
         /// Run only the benchmark of this name.
         #[arg(long)]
@@ -157,6 +163,7 @@ enum Command {
 
 /// The options of `reproduce`.
 #[derive(clap::Args, Debug)]
+#[command(allow_negative_numbers = true)]
 struct ReproduceArgs {
     /// Monte Carlo runs per scenario and method.
     #[arg(long)]
@@ -597,6 +604,12 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             let s = load_scenario(&scenario)?;
             let mut cfg = TrainConfig::preset(preset);
             if let Some(e) = epochs {
+                if !(1..=neurohjr::pinn::MAX_EPOCHS).contains(&e) {
+                    return Err(format!(
+                        "`--epochs` must be in 1..={}, got {e}",
+                        neurohjr::pinn::MAX_EPOCHS
+                    ));
+                }
                 cfg.epochs = e;
             }
             cfg.seed = seed;

@@ -16,6 +16,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+/// The most optimiser steps a training may be set to (the paper: 10 000), so that every training
+/// ends: about 14 h at the paper's full batch here.
+pub const MAX_EPOCHS: usize = 1_000_000;
+
 /// A named set of training settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -161,6 +165,9 @@ impl TrainConfig {
         };
         if !(self.lr > 0.0 && self.lr < 1.0) {
             return bad("lr", "must be in (0, 1)");
+        }
+        if self.epochs > MAX_EPOCHS {
+            return bad("epochs", "at most 1 000 000");
         }
         if self.sampling.n_collocation + self.sampling.n_boundary == 0 {
             return bad("sampling", "needs at least one point");

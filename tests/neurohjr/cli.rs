@@ -492,3 +492,163 @@ fn a_refused_argument_is_one_error_line_naming_it() {
     assert_eq!(out.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&out.stdout).contains("levelset"));
 }
+
+/// Runs `args`, killing it after 120 s (a hang fails the test instead of the whole run).
+fn run_bounded(args: &[&str]) -> std::process::Output {
+    use std::process::Stdio;
+    let mut child = bin()
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    for _ in 0..1200 {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let _ = child.kill();
+    panic!("{args:?} did not end within 120 s");
+}
+
+#[test]
+fn hostile_numbers_are_refused_with_one_line_naming_the_argument() {
+    // Every numeric argument that drives work, at 0, negative, huge, non-finite or not a number:
+    // exit 2, one `error:` line that names the argument, no work started.
+    let s = tmp("hostile-s1.json");
+    let s = s.to_str().unwrap();
+    assert!(
+        bin()
+            .args(["scenario", "--builtin", "scenario-1", "--out", s])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let o = tmp("hostile-out");
+    let o = o.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["solve", "--scenario", s, "--out", o, "--nodes", "0"],
+            "nodes",
+        ),
+        (
+            vec!["solve", "--scenario", s, "--out", o, "--nodes", "4002"],
+            "nodes",
+        ),
+        (
+            vec!["solve", "--scenario", s, "--out", o, "--nodes", "-1"],
+            "nodes",
+        ),
+        (
+            vec![
+                "solve",
+                "--scenario",
+                s,
+                "--out",
+                o,
+                "--nodes",
+                "18446744073709551616",
+            ],
+            "nodes",
+        ),
+        (
+            vec!["solve", "--scenario", s, "--out", o, "--nodes", "1e3"],
+            "nodes",
+        ),
+        (
+            vec![
+                "simulate",
+                "--scenario",
+                s,
+                "--controller",
+                "straight",
+                "--sensor-radius",
+                "nan",
+            ],
+            "sensor-radius",
+        ),
+        (
+            vec![
+                "simulate",
+                "--scenario",
+                s,
+                "--controller",
+                "straight",
+                "--sensor-radius",
+                "inf",
+            ],
+            "sensor-radius",
+        ),
+        (
+            vec![
+                "simulate",
+                "--scenario",
+                s,
+                "--controller",
+                "straight",
+                "--sensor-radius",
+                "-1",
+            ],
+            "sensor-radius",
+        ),
+        (
+            vec!["train", "--scenario", s, "--out", o, "--epochs", "0"],
+            "epochs",
+        ),
+        (
+            vec![
+                "train",
+                "--scenario",
+                s,
+                "--out",
+                o,
+                "--epochs",
+                "1000000000000",
+            ],
+            "epochs",
+        ),
+        (
+            vec!["train", "--scenario", s, "--out", o, "--epochs", "-5"],
+            "epochs",
+        ),
+        (
+            vec!["train", "--scenario", s, "--out", o, "--seed", "-1"],
+            "seed",
+        ),
+        (
+            vec!["scenario", "--random", "--obstacles", "100000"],
+            "obstacles",
+        ),
+        (
+            vec!["scenario", "--random", "--obstacles", "-3"],
+            "obstacles",
+        ),
+        (vec!["reproduce", "--out", o, "--runs", "0"], "runs"),
+        (vec!["reproduce", "--out", o, "--runs", "100000000"], "runs"),
+        (vec!["reproduce", "--out", o, "--runs", "-1"], "runs"),
+        (vec!["reproduce", "--out", o, "--verify", "0"], "verify"),
+        (
+            vec!["bench", "--scaling", "--out", o, "--runs", "0"],
+            "runs",
+        ),
+        (
+            vec!["bench", "--scaling", "--out", o, "--runs", "-2"],
+            "runs",
+        ),
+    ];
+    for (args, name) in cases {
+        let out = run_bounded(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(name),
+            "{args:?}: {err}"
+        );
+        assert!(
+            !err.contains("RUST_BACKTRACE") && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+}

@@ -527,128 +527,63 @@ fn hostile_numbers_are_refused_with_one_line_naming_the_argument() {
     );
     let o = tmp("hostile-out");
     let o = o.to_str().unwrap();
-    let cases: Vec<(Vec<&str>, &str)> = vec![
+    // (the command before the argument, the argument, its hostile values)
+    type Group<'a> = (Vec<&'a str>, &'a str, &'a [&'a str]);
+    let groups: Vec<Group<'_>> = vec![
         (
-            vec!["solve", "--scenario", s, "--out", o, "--nodes", "0"],
-            "nodes",
+            vec!["solve", "--scenario", s, "--out", o],
+            "--nodes",
+            &["0", "4002", "-1", "18446744073709551616", "1e3"],
         ),
         (
-            vec!["solve", "--scenario", s, "--out", o, "--nodes", "4002"],
-            "nodes",
+            vec!["simulate", "--scenario", s, "--controller", "straight"],
+            "--sensor-radius",
+            &["nan", "inf", "-1"],
         ),
         (
-            vec!["solve", "--scenario", s, "--out", o, "--nodes", "-1"],
-            "nodes",
+            vec!["train", "--scenario", s, "--out", o],
+            "--epochs",
+            &["0", "1000000000000", "-5"],
         ),
         (
-            vec![
-                "solve",
-                "--scenario",
-                s,
-                "--out",
-                o,
-                "--nodes",
-                "18446744073709551616",
-            ],
-            "nodes",
+            vec!["train", "--scenario", s, "--out", o],
+            "--seed",
+            &["-1"],
         ),
         (
-            vec!["solve", "--scenario", s, "--out", o, "--nodes", "1e3"],
-            "nodes",
+            vec!["scenario", "--random"],
+            "--obstacles",
+            &["100000", "-3"],
         ),
         (
-            vec![
-                "simulate",
-                "--scenario",
-                s,
-                "--controller",
-                "straight",
-                "--sensor-radius",
-                "nan",
-            ],
-            "sensor-radius",
+            vec!["reproduce", "--out", o],
+            "--runs",
+            &["0", "100000000", "-1"],
         ),
+        (vec!["reproduce", "--out", o], "--verify", &["0"]),
         (
-            vec![
-                "simulate",
-                "--scenario",
-                s,
-                "--controller",
-                "straight",
-                "--sensor-radius",
-                "inf",
-            ],
-            "sensor-radius",
-        ),
-        (
-            vec![
-                "simulate",
-                "--scenario",
-                s,
-                "--controller",
-                "straight",
-                "--sensor-radius",
-                "-1",
-            ],
-            "sensor-radius",
-        ),
-        (
-            vec!["train", "--scenario", s, "--out", o, "--epochs", "0"],
-            "epochs",
-        ),
-        (
-            vec![
-                "train",
-                "--scenario",
-                s,
-                "--out",
-                o,
-                "--epochs",
-                "1000000000000",
-            ],
-            "epochs",
-        ),
-        (
-            vec!["train", "--scenario", s, "--out", o, "--epochs", "-5"],
-            "epochs",
-        ),
-        (
-            vec!["train", "--scenario", s, "--out", o, "--seed", "-1"],
-            "seed",
-        ),
-        (
-            vec!["scenario", "--random", "--obstacles", "100000"],
-            "obstacles",
-        ),
-        (
-            vec!["scenario", "--random", "--obstacles", "-3"],
-            "obstacles",
-        ),
-        (vec!["reproduce", "--out", o, "--runs", "0"], "runs"),
-        (vec!["reproduce", "--out", o, "--runs", "100000000"], "runs"),
-        (vec!["reproduce", "--out", o, "--runs", "-1"], "runs"),
-        (vec!["reproduce", "--out", o, "--verify", "0"], "verify"),
-        (
-            vec!["bench", "--scaling", "--out", o, "--runs", "0"],
-            "runs",
-        ),
-        (
-            vec!["bench", "--scaling", "--out", o, "--runs", "-2"],
-            "runs",
+            vec!["bench", "--scaling", "--out", o],
+            "--runs",
+            &["0", "-2"],
         ),
     ];
-    for (args, name) in cases {
-        let out = run_bounded(&args);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-        assert!(
-            err.starts_with("error: ") && err.contains(name),
-            "{args:?}: {err}"
-        );
-        assert!(
-            !err.contains("RUST_BACKTRACE") && !err.contains("panicked"),
-            "{err}"
-        );
+    for (head, arg, values) in groups {
+        for v in values {
+            let mut args = head.clone();
+            args.extend([arg, v]);
+            let out = run_bounded(&args);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+            let name = arg.trim_start_matches('-');
+            assert!(
+                err.starts_with("error: ") && err.contains(name),
+                "{args:?}: {err}"
+            );
+            assert!(
+                !err.contains("RUST_BACKTRACE") && !err.contains("panicked"),
+                "{err}"
+            );
+        }
     }
 }

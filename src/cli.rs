@@ -494,6 +494,20 @@ fn emit(text: &str) -> Result<(), String> {
         })
 }
 
+/// Runs `job`, printing each line it hands over with [`emit`]; the job's error first, else the
+/// first output error (the job goes on after one, its lines dropped).
+fn emit_lines(
+    job: impl FnOnce(&mut dyn FnMut(String)) -> Result<(), String>,
+) -> Result<(), String> {
+    let mut failed = None;
+    job(&mut |line| {
+        if failed.is_none() {
+            failed = emit(&line).err();
+        }
+    })?;
+    failed.map_or(Ok(()), Err)
+}
+
 /// Checks before a long job that `path` can be written (its folder exists, it is writable),
 /// by creating it; the job then overwrites it.
 fn check_writable(path: &PathBuf) -> Result<(), String> {
@@ -680,23 +694,10 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             if let Some(r) = runs {
                 cfg.runs = r as usize;
             }
-            let mut failed = None;
-            neurohjr::bench::scaling::run(&cfg, &out, &mut |line| {
-                if failed.is_none() {
-                    failed = emit(&line).err();
-                }
-            })?;
-            failed.map_or(Ok(()), Err)
+            emit_lines(|e| neurohjr::bench::scaling::run(&cfg, &out, e).map(|_| ()))
         }
         Command::Bench { only, .. } => {
-            let mut failed = None;
-            neurohjr::bench::run(only.as_deref(), &mut |line| {
-                if failed.is_none() {
-                    failed = emit(&line).err();
-                }
-            })
-            .map_err(|e| e.to_string())?;
-            failed.map_or(Ok(()), Err)
+            emit_lines(|e| neurohjr::bench::run(only.as_deref(), e).map_err(|e| e.to_string()))
         }
     }
 }

@@ -15,6 +15,8 @@ pub mod report;
 pub mod share;
 pub mod worker;
 
+mod par;
+
 /// Parses JSON text into `T`; an error names the field it is about (`obstacles[2][0]: invalid
 /// type: …`) as well as the line and column.
 pub fn from_json_named<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {

@@ -179,6 +179,9 @@ pub enum Placement {
     /// Uniform over a band of this half-width (metres) around the start–goal segment, so that the
     /// obstacles clutter the straight path (the paper's "cluttered environment").
     Corridor(f64),
+    /// Uniform over the world with overlaps allowed (no gap kept between discs): the other
+    /// placements cannot fit more than about 35 discs in the 45 m world.
+    Crowded,
 }
 
 impl Scenario {
@@ -432,7 +435,9 @@ pub fn random_obstacles(
             return Err(ScenarioError::Placement(n));
         }
         let p = match placement {
-            Placement::Uniform => [rng.random::<f64>() * w, rng.random::<f64>() * h],
+            Placement::Uniform | Placement::Crowded => {
+                [rng.random::<f64>() * w, rng.random::<f64>() * h]
+            }
             Placement::Corridor(half) => {
                 let d = [s.goal[0] - s.start[0], s.goal[1] - s.start[1]];
                 let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
@@ -453,7 +458,7 @@ pub fn random_obstacles(
         }
         // Clear passages: unsafe discs leave at least MIN_GAP between one another, so that no
         // passage is thinner than a coarse grid can resolve (thin features are tested apart).
-        if out.iter().any(|o| dist(*o, p) < 2.0 * rd + MIN_GAP) {
+        if placement != Placement::Crowded && out.iter().any(|o| dist(*o, p) < 2.0 * rd + MIN_GAP) {
             continue;
         }
         out.push(p);

@@ -30,18 +30,26 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Times `b`: one warm-up, then `b.runs` runs; returns the JSON line.
-pub fn time_bench(b: &mut Bench) -> String {
-    if b.warmup {
-        (b.work)();
+/// Wall times in ms of `runs` (at least one) calls of `work`, after one untimed call when
+/// `warmup`, sorted.
+fn time_runs(runs: usize, warmup: bool, work: &mut dyn FnMut()) -> Vec<f64> {
+    if warmup {
+        work();
     }
-    let mut ms: Vec<f64> = (0..b.runs.max(1))
+    let mut ms: Vec<f64> = (0..runs.max(1))
         .map(|_| {
             let c = Instant::now();
-            (b.work)();
+            work();
             c.elapsed().as_secs_f64() * 1e3
         })
         .collect();
+    ms.sort_by(f64::total_cmp);
+    ms
+}
+
+/// Times `b`: one warm-up, then `b.runs` runs; returns the JSON line.
+pub fn time_bench(b: &mut Bench) -> String {
+    let mut ms = time_runs(b.runs, b.warmup, &mut b.work);
     let median = median(&mut ms);
     serde_json::json!({
         "bench": b.name,

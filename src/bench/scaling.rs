@@ -6,12 +6,11 @@ use super::median;
 use crate::hjr::{self, Method, SolveSettings};
 use crate::pinn::{Preset, TrainConfig, Trainer};
 use crate::report::{McMethod, ReproduceConfig, mean_std, monte_carlo_run};
-use crate::scenario::Scenario;
+use crate::scenario::{Placement, Scenario};
 use crate::sim::HjrControllerSettings;
 use plotters::prelude::*;
 use serde::Serialize;
 use std::path::Path;
-use web_time::Instant;
 
 /// What the scaling run measures. Defaults: the full run (`--scaling`).
 #[derive(Debug, Clone, PartialEq)]
@@ -161,45 +160,13 @@ pub const CSV_HEADER: &str = "measurement,method,obstacles,nodes,seed,median_ms,
 
 /// Median ms of `runs` calls of `f` (after one untimed call when `warm`).
 fn time_ms(runs: usize, warm: bool, mut f: impl FnMut()) -> f64 {
-    if warm {
-        f();
-    }
-    let mut ms: Vec<f64> = (0..runs.max(1))
-        .map(|_| {
-            let c = Instant::now();
-            f();
-            c.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    median(&mut ms)
+    median(&mut super::time_runs(runs, warm, &mut f))
 }
 
-/// A seeded world of `n` obstacles uniform over the world, overlaps allowed, none whose unsafe
-/// disc covers the start or the goal. (The built-ins' generator, [`crate::scenario::random_obstacles`],
-/// keeps a gap between discs and cannot place more than about 35 in the 45 m world.)
+/// A seeded world of `n` obstacles uniform over the world, overlaps allowed
+/// ([`Placement::Crowded`]), none whose unsafe disc covers the start or the goal.
 pub fn crowded_world(seed: u64, n: usize) -> Result<Scenario, String> {
-    use rand::{Rng, SeedableRng};
-    let mut s = Scenario::default();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let clear = s.unsafe_radius() + s.goal_radius + 0.5;
-    let far =
-        |p: [f64; 2], q: [f64; 2]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() >= clear;
-    let mut tries = 0;
-    while s.obstacles.len() < n {
-        tries += 1;
-        if tries > 1000 * (n + 1) {
-            return Err(format!("cannot place {n} obstacles (seed {seed})"));
-        }
-        let p = [
-            rng.random::<f64>() * s.world[0],
-            rng.random::<f64>() * s.world[1],
-        ];
-        if far(p, s.start) && far(p, s.goal) {
-            s.obstacles.push(p);
-        }
-    }
-    s.validate().map_err(|e| e.to_string())?;
-    Ok(s)
+    Scenario::random(seed, n, Placement::Crowded).map_err(|e| e.to_string())
 }
 
 /// A [`crowded_world`] whose goal the 181-node sweep reaches from the start: the first such seed

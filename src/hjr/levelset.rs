@@ -147,32 +147,17 @@ fn rate_row<const WENO: bool, const LF: bool>(
     }
 }
 
-/// Runs `f(row index, row)` on every `width`-long row of `data`: on all cores natively (a few
-/// rows a task), in order in wasm32. Each row is written by one call only, so the result does
-/// not depend on the split.
+/// Runs `f(row index, row)` on every `width`-long row of `data`, a few rows a task on all cores
+/// natively, in order in wasm32 ([`crate::par::for_each_mut`]). Each row is written by one call
+/// only, so the result does not depend on the split.
 fn for_rows(data: &mut [f64], width: usize, f: impl Fn(usize, &mut [f64]) + Sync + Send) {
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        use rayon::prelude::*;
-        const ROWS: usize = 8;
-        // Each task runs with the CPU's widest vector instructions enabled (AVX2 / AVX-512).
-        let arch = pulp::Arch::new();
-        data.par_chunks_mut(width * ROWS)
-            .enumerate()
-            .for_each(|(b, block)| {
-                arch.dispatch(|| {
-                    for (r, row) in block.chunks_mut(width).enumerate() {
-                        f(b * ROWS + r, row);
-                    }
-                })
-            });
-    }
-    #[cfg(target_arch = "wasm32")]
-    {
-        data.chunks_mut(width)
-            .enumerate()
-            .for_each(|(j, row)| f(j, row));
-    }
+    const ROWS: usize = 8;
+    let mut blocks: Vec<(usize, &mut [f64])> = data.chunks_mut(width * ROWS).enumerate().collect();
+    crate::par::for_each_mut(&mut blocks, |(b, block)| {
+        for (r, row) in block.chunks_mut(width).enumerate() {
+            f(*b * ROWS + r, row);
+        }
+    });
 }
 
 /// Godunov flux of |p| from the left and right derivatives: min over [p⁻, p⁺] when p⁻ ≤ p⁺,

@@ -76,8 +76,8 @@ impl<'a> Mat<'a> {
     }
 }
 
-/// dst (row-major m × n) = [dst +] lhs · rhs, with the shapes checked against the slices.
-fn matmul(dst: &mut [f32], lhs: Mat<'_>, rhs: Mat<'_>, accumulate: bool) {
+/// dst (row-major m × n) = lhs · rhs, with the shapes checked against the slices.
+fn matmul(dst: &mut [f32], lhs: Mat<'_>, rhs: Mat<'_>) {
     let (m, k, lcs, lrs) = lhs.shape();
     let (k2, n, rcs, rrs) = rhs.shape();
     assert_eq!(k, k2, "matmul: inner dimensions");
@@ -88,9 +88,7 @@ fn matmul(dst: &mut [f32], lhs: Mat<'_>, rhs: Mat<'_>, accumulate: bool) {
         return;
     }
     if k == 0 {
-        if !accumulate {
-            dst[..m * n].fill(0.0);
-        }
+        dst[..m * n].fill(0.0);
         return;
     }
     // SAFETY: the asserts above keep every index the strides reach inside the three slices
@@ -103,7 +101,7 @@ fn matmul(dst: &mut [f32], lhs: Mat<'_>, rhs: Mat<'_>, accumulate: bool) {
             dst.as_mut_ptr(),
             1,
             n as isize,
-            accumulate,
+            false,
             lhs.data.as_ptr(),
             lcs,
             lrs,
@@ -226,24 +224,6 @@ pub struct NetGrads {
     pub value: (Vec<f32>, Vec<f32>),
 }
 
-/// Runs `f` on every item, on all cores natively, in order in wasm32.
-fn for_chunks<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync + Send) {
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        use rayon::prelude::*;
-        // Each chunk runs with the CPU's widest vector instructions enabled (AVX2 / AVX-512 when
-        // present), so the elementwise loops vectorise beyond the SSE2 baseline.
-        let arch = pulp::Arch::new();
-        items
-            .par_iter_mut()
-            .for_each(|item| arch.dispatch(|| f(item)));
-    }
-    #[cfg(target_arch = "wasm32")]
-    {
-        items.iter_mut().for_each(f);
-    }
-}
-
 /// Chunk ranges over `n` points: at most [`MAX_CHUNK`] and at least 64 points each, their
 /// number a multiple of 4 (so 2 or 4 cores get equal shares). The split depends on `n` alone, not
 /// on the machine's threads, so a step sums in the same order everywhere.
@@ -303,14 +283,29 @@ impl FusedNet {
 
     /// The network of portable weights.
     pub fn from_weights(w: &super::PinnWeights) -> Self {
-        let [sx, sy] = w.config.input_scale();
         Self::new(
             &w.hidden,
             &w.control,
             &w.value,
-            [sx, sy],
+            w.config.input_scale(),
             w.config.u_max as f32,
         )
+    }
+
+    /// V (the raw value-head output) and u at `points` (metres), without tangents, in chunks
+    /// of 16 384 points so that many points need no more memory than a few: flat `v` [N] and
+    /// `u` [2N].
+    pub fn values_at(&self, points: &[[f32; 2]]) -> (Vec<f32>, Vec<f32>) {
+        const CHUNK: usize = 16_384;
+        let mut v = Vec::with_capacity(points.len());
+        let mut u = Vec::with_capacity(2 * points.len());
+        let mut tape = Tape::default();
+        for chunk in points.chunks(CHUNK) {
+            let out = self.forward_into(chunk, false, &mut tape);
+            v.extend_from_slice(&out.v);
+            u.extend_from_slice(&out.u);
+        }
+        (v, u)
     }
 
     /// Forward pass at `points` (metres): the outputs and, for a backward, the tape.
@@ -331,7 +326,7 @@ impl FusedNet {
         }
         tape.tangents = tangents;
         tape.n = n;
-        for_chunks(&mut tape.chunks, |ch| {
+        crate::par::for_each_mut(&mut tape.chunks, |ch| {
             self.forward_chunk(ch, &points[ch.start..ch.start + ch.len], tangents);
         });
         let mut out = Outputs {
@@ -384,12 +379,7 @@ impl FusedNet {
                 }
             } else {
                 let d_in = layer.d_in;
-                matmul(
-                    y,
-                    Mat::n(&below[l - 1], r, d_in),
-                    Mat::n(&layer.w, d_in, d),
-                    false,
-                );
+                matmul(y, Mat::n(&below[l - 1], r, d_in), Mat::n(&layer.w, d_in, d));
                 let (hs, ts) = y.split_at_mut(c * d);
                 for h in hs.chunks_exact_mut(d) {
                     for (hj, bj) in h.iter_mut().zip(&layer.b) {
@@ -404,7 +394,7 @@ impl FusedNet {
         let last = ch.ys.last().map(Vec::as_slice).unwrap_or(&ch.x);
         let d = self.head.d_in;
         let z = sized(&mut ch.head, r * 3);
-        matmul(z, Mat::n(last, r, d), Mat::n(&self.head.w, d, 3), false);
+        matmul(z, Mat::n(last, r, d), Mat::n(&self.head.w, d, 3));
         let o = &mut ch.out;
         o.u.clear();
         o.v.clear();
@@ -427,7 +417,7 @@ impl FusedNet {
     /// forward are `g`.
     pub fn backward(&self, tape: &mut Tape, g: &OutputGrads) -> NetGrads {
         let tangents = tape.tangents;
-        for_chunks(&mut tape.chunks, |ch| self.backward_chunk(ch, tangents, g));
+        crate::par::for_each_mut(&mut tape.chunks, |ch| self.backward_chunk(ch, tangents, g));
         let mut total = self.zero_grads();
         let add = |a: &mut Vec<f32>, b: &[f32]| a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
         for p in tape.chunks.iter().filter_map(|c| c.grads.as_ref()) {
@@ -494,7 +484,7 @@ impl FusedNet {
         }
         let last = ch.ys.last().map(Vec::as_slice).unwrap_or(&ch.x);
         let dwh = sized(&mut ch.dwh, d * 3);
-        matmul(dwh, Mat::t(last, r, d), Mat::n(gh, r, 3), false);
+        matmul(dwh, Mat::t(last, r, d), Mat::n(gh, r, 3));
         for j in 0..d {
             out.control.0[2 * j] = dwh[3 * j];
             out.control.0[2 * j + 1] = dwh[3 * j + 1];
@@ -512,7 +502,6 @@ impl FusedNet {
             sized(&mut gy, r * d),
             Mat::n(gh, r, 3),
             Mat::t(&self.head.w, d, 3),
-            false,
         );
         for l in (0..self.hidden.len()).rev() {
             let layer = &self.hidden[l];
@@ -573,12 +562,11 @@ impl FusedNet {
             } else {
                 let d_in = layer.d_in;
                 let prev = &ch.ys[l - 1];
-                matmul(dw, Mat::t(prev, r, d_in), Mat::n(&gy, r, d), false);
+                matmul(dw, Mat::t(prev, r, d_in), Mat::n(&gy, r, d));
                 matmul(
                     sized(&mut g_prev, r * d_in),
                     Mat::n(&gy, r, d),
                     Mat::t(&layer.w, d_in, d),
-                    false,
                 );
                 std::mem::swap(&mut gy, &mut g_prev);
             }

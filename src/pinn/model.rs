@@ -96,27 +96,18 @@ impl PinnModel {
         p.mul(s).sub_scalar(1.0)
     }
 
-    /// V (the raw value-head output) and u at `points` (metres), by the fused forward pass
-    /// ([`super::FusedNet`], the trainer's) in chunks, so that many points need no more memory
-    /// than a few: flat `v` [N] and `u` [2N]. A read-back failure of the weights (not expected on
-    /// the CPU backend) gives NaN rather than short vectors.
+    /// V (the raw value-head output) and u at `points` (metres) by the fused forward pass
+    /// ([`super::FusedNet::values_at`], in chunks): flat `v` [N] and `u` [2N]. A read-back
+    /// failure of the weights (not expected on the CPU backend) gives NaN rather than short
+    /// vectors.
     pub fn values_at(&self, points: &[[f32; 2]]) -> (Vec<f32>, Vec<f32>) {
-        const CHUNK: usize = 16_384;
-        let Ok(net) = super::FusedNet::from_model(self) else {
-            return (
+        match super::FusedNet::from_model(self) {
+            Ok(net) => net.values_at(points),
+            Err(_) => (
                 vec![f32::NAN; points.len()],
                 vec![f32::NAN; 2 * points.len()],
-            );
-        };
-        let mut v = Vec::with_capacity(points.len());
-        let mut u = Vec::with_capacity(2 * points.len());
-        let mut tape = super::Tape::default();
-        for chunk in points.chunks(CHUNK) {
-            let out = net.forward_into(chunk, false, &mut tape);
-            v.extend_from_slice(&out.v);
-            u.extend_from_slice(&out.u);
+            ),
         }
-        (v, u)
     }
 
     /// Forward pass at points `p` [N, 2] (metres). With `tangents`, also ∂V/∂P_x and ∂V/∂P_y,

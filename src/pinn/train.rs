@@ -15,6 +15,7 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// The most optimiser steps a training may be set to (the paper: 10 000), so that every training
 /// ends: about 14 h at the paper's full batch here.
@@ -286,21 +287,17 @@ impl Batch {
     /// The samples as tensors on `device` (T₀ in seconds at speed `u_max`; the reach targets start
     /// at T₀).
     pub fn from_samples(s: &Samples, u_max: f64, device: &Device) -> Batch {
-        upload(s, u_max, device)
-    }
-}
-
-fn upload(s: &Samples, u_max: f64, device: &Device) -> Batch {
-    let t0 = column(&s.t0, (1.0 / u_max) as f32, device);
-    Batch {
-        reach: ReachBatch {
-            target: t0.clone(),
-            t0,
-        },
-        p: to_tensor(&s.points, device),
-        v_true: Tensor::<2>::from_data(TensorData::new(s.v_true.clone(), [s.len(), 1]), device),
-        r_goal: to_tensor(&s.r_goal, device),
-        nearest: to_tensor(&s.nearest, device),
+        let t0 = column(&s.t0, (1.0 / u_max) as f32, device);
+        Batch {
+            reach: ReachBatch {
+                target: t0.clone(),
+                t0,
+            },
+            p: to_tensor(&s.points, device),
+            v_true: Tensor::<2>::from_data(TensorData::new(s.v_true.clone(), [s.len(), 1]), device),
+            r_goal: to_tensor(&s.r_goal, device),
+            nearest: to_tensor(&s.nearest, device),
+        }
     }
 }
 
@@ -409,7 +406,7 @@ impl Trainer {
             None => PinnModel::init(&cfg.model, cfg.seed, &device),
         };
         let samples = sample(s, &cfg.sampling, cfg.seed.wrapping_add(1));
-        let data = upload(&samples, cfg.model.u_max, &device);
+        let data = Batch::from_samples(&samples, cfg.model.u_max, &device);
         Ok(Self {
             n: samples.len(),
             cfg,
@@ -447,7 +444,7 @@ impl Trainer {
     /// targets are sampled anew.
     pub fn set_scenario(&mut self, s: &Scenario) {
         let samples = sample(s, &self.cfg.sampling, self.cfg.seed.wrapping_add(1));
-        self.data = upload(&samples, self.cfg.model.u_max, &self.device);
+        self.data = Batch::from_samples(&samples, self.cfg.model.u_max, &self.device);
         self.points_host = samples.points.clone();
         self.geometry = Geometry::new(s, &self.cfg.reach, self.cfg.model.u_max);
         self.refreshed_at = None;
@@ -536,9 +533,13 @@ impl Trainer {
                     let points: Vec<[f32; 2]> = idx.iter().map(|&i| self.points_host[i]).collect();
                     let idx: Vec<i64> = idx.iter().map(|&i| i as i64).collect();
                     let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [b]), &self.device);
-                    (self.data.select(idx), points)
+                    (self.data.select(idx), Cow::Owned(points))
                 }
-                _ => (self.data.clone(), self.points_host.clone()),
+                // The full batch: the points as they are, no copy per step.
+                _ => (
+                    self.data.clone(),
+                    Cow::Borrowed(self.points_host.as_slice()),
+                ),
             };
             let weights = if self.epoch < self.cfg.value_warmup {
                 LossWeights {

@@ -157,7 +157,6 @@ impl PinnWeights {
     /// [`crate::hjr::Grid::idx`]), by one batched forward pass on the CPU: what a heatmap frame
     /// and `neurohjr value` cost.
     pub fn field(&self, grid: &crate::hjr::Grid) -> (Vec<f64>, Vec<Point>) {
-        let model = self.to_model(&Device::flex());
         let nodes: Vec<[f32; 2]> = (0..grid.ny)
             .flat_map(|j| (0..grid.nx).map(move |i| (i, j)))
             .map(|(i, j)| {
@@ -165,7 +164,7 @@ impl PinnWeights {
                 [p[0] as f32, p[1] as f32]
             })
             .collect();
-        let (vs, us) = model.values_at(&nodes);
+        let (vs, us) = super::FusedNet::from_weights(self).values_at(&nodes);
         let v = nodes
             .iter()
             .zip(&vs)

@@ -133,3 +133,32 @@ fn content_hash_tracks_content() {
     b.obstacles[0][0] += 0.01;
     assert_ne!(a.content_hash(), b.content_hash());
 }
+
+#[test]
+fn crowded_placement_overlaps_where_the_others_cannot_fit() {
+    // 50 discs: more than the gap-keeping placements fit in the 45 m world, which refuse; the
+    // crowded one places them (some overlapping), keeps start and goal clear, and is seeded.
+    assert!(matches!(
+        Scenario::random(100, 50, Placement::Uniform),
+        Err(ScenarioError::Placement(50))
+    ));
+    let a = Scenario::random(100, 50, Placement::Crowded).unwrap();
+    assert_eq!(a, Scenario::random(100, 50, Placement::Crowded).unwrap());
+    assert_eq!(a.obstacles.len(), 50);
+    a.validate().unwrap();
+    let d = |p: [f64; 2], q: [f64; 2]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+    let rd = a.unsafe_radius();
+    let overlapping = a
+        .obstacles
+        .iter()
+        .enumerate()
+        .any(|(i, p)| a.obstacles[..i].iter().any(|q| d(*p, *q) < 2.0 * rd));
+    assert!(overlapping);
+    for o in &a.obstacles {
+        assert!(d(*o, a.start) >= rd + a.goal_radius + 0.5);
+        assert!(d(*o, a.goal) >= rd + a.goal_radius + 0.5);
+    }
+    // A prefix of one seed's draws: fewer discs are the first of more.
+    let ten = Scenario::random(100, 10, Placement::Crowded).unwrap();
+    assert_eq!(ten.obstacles[..], a.obstacles[..10]);
+}

@@ -3,9 +3,11 @@
 //!
 //! The world is a built-in (`scenario-1` …) or a hard world (`wall`, `u-trap`, `dense-30`,
 //! `goal-cluster`) or `random-<seed>` (10 discs in the built-ins' corridor). Environment overrides for experiments: `EPOCHS`, `LR`, `LREND` (0: constant),
-//! `REFRESH`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `LOOK` (lookahead s), `DIP` (dip
+//! `REFRESH`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `SEED`, `LOOK` (lookahead s), `DIP` (dip
 //! tolerance s); `SAVE=FILE` writes the weights, `LOAD=FILE` skips training; `MAP=1` prints the
-//! mean signed error T_nn − T_sweep over 5 m blocks (top row: the top of the world).
+//! mean signed error T_nn − T_sweep over 5 m blocks (top row: the top of the world); `STALL=1`
+//! prints the route from the start (every 2 s) and T_nn / T_sweep on a 0.5 m lattice round
+//! where it ended (top row: +2 m).
 
 use neurohjr::Scenario;
 use neurohjr::dynamics::unsafe_distance;
@@ -57,6 +59,9 @@ fn main() -> Result<(), String> {
     }
     if let Some(v) = env("NC") {
         cfg.sampling.n_collocation = v as usize;
+    }
+    if let Some(v) = env("SEED") {
+        cfg.seed = v as u64;
     }
     if let Some(v) = env("NB") {
         cfg.sampling.n_boundary = v as usize;
@@ -112,6 +117,40 @@ fn main() -> Result<(), String> {
                 line += &format!("{:>6.1}", if n > 0 { e / n as f64 } else { f64::NAN });
             }
             println!("{line}");
+        }
+    }
+    if env("STALL").is_some() {
+        use neurohjr::hjr::TimeField;
+        let grid = hjr::solve(&s, &hjr::SolveSettings::new(hjr::Method::Sweep, 181))
+            .map_err(|e| e.to_string())?;
+        let st = ReachControllerSettings {
+            safety_check: false,
+            ..Default::default()
+        };
+        let mut c = ReachController::new(w.clone(), st, Default::default());
+        let r = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
+        let route: Vec<String> = r
+            .trace
+            .iter()
+            .step_by(20)
+            .map(|t| format!("({:.1}, {:.1})", t.p[0], t.p[1]))
+            .collect();
+        println!("route {}", route.join(" "));
+        let p = r.trace.last().map_or(s.start, |t| t.p);
+        println!(
+            "end {p:?}: T_nn {:.2}, T_sweep {:.2}, grad T_nn {:?}",
+            w.time(p),
+            grid.interpolate(p),
+            w.time_gradient(p)
+        );
+        for dj in (-4..=4).rev() {
+            let row: Vec<String> = (-4..=4)
+                .map(|di| {
+                    let q = [p[0] + f64::from(di) * 0.5, p[1] + f64::from(dj) * 0.5];
+                    format!("{:6.2}/{:6.2}", w.time(q), grid.interpolate(q))
+                })
+                .collect();
+            println!("{}", row.join(" "));
         }
     }
     let mut runs = String::new();

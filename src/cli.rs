@@ -87,7 +87,7 @@ enum Command {
         /// Scenario JSON file.
         #[arg(long)]
         scenario: PathBuf,
-        /// Training preset: paper | interactive.
+        /// Training preset: interactive | paper | reach (NeuroHJR-T).
         #[arg(long, default_value = "interactive")]
         preset: Preset,
         /// Override the preset's number of epochs (optimiser steps).
@@ -100,7 +100,7 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Write the network's V on the node grid (same layout as `solve`).
+    /// Write the network's V (T_nn for a reach model) on the node grid (same layout as `solve`).
     #[command(allow_negative_numbers = true)]
     Value {
         /// Model file from `train`.
@@ -638,7 +638,8 @@ fn dispatch(cmd: Command) -> Result<(), String> {
         }
         Command::Value { model, nodes, out } => {
             let text = read_text(&model, "model")?;
-            let w = PinnWeights::from_json(&text).map_err(|e| e.to_string())?;
+            let w =
+                PinnWeights::from_json(&text).map_err(|e| format!("{}: {e}", model.display()))?;
             if !(2..=4001).contains(&nodes) {
                 return Err(format!("--nodes must be in 2..=4001, got {nodes}"));
             }

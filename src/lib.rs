@@ -17,9 +17,14 @@ pub mod worker;
 
 mod par;
 
-/// Parses JSON text into `T`; an error names the field it is about (`obstacles[2][0]: invalid
-/// type: …`) as well as the line and column.
+/// Parses JSON text holding one object into `T`; an error names the field it is about
+/// (`obstacles[2][0]: invalid type: …`) as well as the line and column. A UTF-8 byte-order mark
+/// is skipped; anything but an object is refused (serde would read an array positionally).
 pub fn from_json_named<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    if !text.trim_start().starts_with('{') {
+        return Err("expected a JSON object `{…}`".into());
+    }
     let mut de = serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();

@@ -23,7 +23,9 @@ pub use reach::{
     time_grad_from_raw,
 };
 pub use sampling::{Samples, SamplingConfig, normal, sample};
-pub use train::{MAX_EPOCHS, MAX_NAN_STREAK, Preset, StepReport, TrainConfig, Trainer};
+pub use train::{
+    MAX_EPOCHS, MAX_NAN_STREAK, MIN_REFRESHES, Preset, StepReport, TrainConfig, Trainer,
+};
 pub use weights::{Layer, PinnWeights};
 
 use serde::{Deserialize, Serialize};

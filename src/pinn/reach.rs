@@ -46,7 +46,8 @@ impl ValueKind {
 #[serde(default)]
 pub struct ReachSettings {
     /// Adam steps between two refreshes of the Bellman targets (each evaluates the frozen
-    /// network at every point's candidate moves). Default 150.
+    /// network at every point's candidate moves). Default 600 (25 refreshes in the preset's
+    /// 15 000 steps).
     pub refresh: usize,
     /// Speed inside the slow region, a fraction of u_max: the unsafe discs enter the Bellman
     /// moves as ground that costs 1/floor times more to cross (so crossing a disc costs more than going
@@ -59,7 +60,7 @@ pub struct ReachSettings {
 impl Default for ReachSettings {
     fn default() -> Self {
         Self {
-            refresh: 150,
+            refresh: 600,
             floor: 0.05,
             margin: 0.2,
         }

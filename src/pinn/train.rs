@@ -148,7 +148,7 @@ impl TrainConfig {
                 },
                 lr: 3e-3,
                 lr_end: Some(1e-4),
-                epochs: 2500,
+                epochs: 15_000,
                 batch: Some(1024),
                 ..base
             },
@@ -226,6 +226,10 @@ pub struct StepReport {
 /// Non-finite losses in a row after which training gives up (each one restores the last good
 /// weights, so a streak means the restored state itself fails).
 pub const MAX_NAN_STREAK: usize = 20;
+
+/// The fewest Bellman target refreshes a NeuroHJR-T training of `epochs` steps gets (see
+/// [`Trainer::refresh_interval`]): the preset's 15 000 steps at one refresh every 600.
+pub const MIN_REFRESHES: usize = 25;
 
 /// The training loop over one scenario.
 ///
@@ -474,6 +478,17 @@ impl Trainer {
         }
     }
 
+    /// Steps between two refreshes of NeuroHJR-T's targets: `reach.refresh`, or fewer when the
+    /// epoch target would otherwise see less than [`MIN_REFRESHES`] of them (each refresh carries
+    /// the goal's value one move further out, so a short training needs them closer together).
+    pub fn refresh_interval(&self) -> usize {
+        self.cfg
+            .reach
+            .refresh
+            .min(self.cfg.epochs.div_ceil(MIN_REFRESHES))
+            .max(1)
+    }
+
     /// Recomputes NeuroHJR-T's Bellman targets now from the current network (what every
     /// `reach.refresh` steps do; the bench times it).
     pub fn refresh_now(&mut self) {
@@ -519,7 +534,7 @@ impl Trainer {
             if self.cfg.model.kind == ValueKind::Reach
                 && self
                     .refreshed_at
-                    .is_none_or(|at| self.epoch >= at + self.cfg.reach.refresh)
+                    .is_none_or(|at| self.epoch >= at + self.refresh_interval())
             {
                 self.refresh_targets(&model);
             }

@@ -587,3 +587,74 @@ fn hostile_numbers_are_refused_with_one_line_naming_the_argument() {
         }
     }
 }
+
+#[test]
+fn hostile_files_are_refused_with_one_line_naming_the_file() {
+    // Every argument that reads a file, given something that is not the file it wants: exit 2,
+    // one `error:` line naming what it was reading, no panic, no unbounded read.
+    let dir = tmp("hostile-files");
+    std::fs::create_dir_all(&dir).unwrap();
+    let put = |name: &str, bytes: &[u8]| {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p.display().to_string()
+    };
+    let deep = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
+    let hostile = [
+        dir.join("missing.json").display().to_string(),
+        dir.display().to_string(),
+        "/dev/zero".into(),
+        put("empty.json", b""),
+        put("binary.json", &[0xff, 0xfe, 0x00, 0x9f, 0x92, 0x96]),
+        put("truncated.json", br#"{"world":[45,"#),
+        put("null.json", b"null"),
+        put("number.json", b"42"),
+        put("string.json", br#""scenario-1""#),
+        put("deep.json", deep.as_bytes()),
+        put("nan.json", br#"{"world":[NaN,45]}"#),
+        put("bignum.json", br#"{"world":[1e999,45]}"#),
+    ];
+    let s = tmp("hostile-files-s1.json");
+    std::fs::write(&s, r#"{"obstacles":[[20,20]]}"#).unwrap();
+    let s = s.display().to_string();
+    let out = dir.join("out.csv").display().to_string();
+    // (the command before the argument, the argument, a word its error must contain)
+    let groups: Vec<(Vec<&str>, &str, &str)> = vec![
+        (vec!["solve", "--out", &out], "--scenario", "scenario"),
+        (
+            vec!["simulate", "--controller", "straight"],
+            "--scenario",
+            "scenario",
+        ),
+        (vec!["train", "--out", &out], "--scenario", "scenario"),
+        (
+            vec!["simulate", "--scenario", &s, "--controller", "neurohjr"],
+            "--model",
+            "model",
+        ),
+        (vec!["value", "--out", &out], "--model", "model"),
+        (
+            vec!["reproduce", "--quick", "--out", &out],
+            "--calibration",
+            "calibration",
+        ),
+    ];
+    for (head, arg, word) in &groups {
+        for v in &hostile {
+            let mut args = head.clone();
+            args.extend([*arg, v.as_str()]);
+            let o = run_bounded(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+            assert!(
+                err.starts_with("error: ") && err.contains(word),
+                "{args:?}: {err}"
+            );
+            assert!(
+                !err.contains("RUST_BACKTRACE") && !err.contains("panicked"),
+                "{args:?}: {err}"
+            );
+        }
+    }
+}

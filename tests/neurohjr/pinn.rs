@@ -557,61 +557,90 @@ fn reach_settings_are_validated() {
 }
 
 #[test]
-fn reach_network_drives_scenario_1_alone_and_does_not_tunnel_through_the_wall() {
-    // NeuroHJR-T with the `reach` preset (docs/results.md has the whole picture, failures
-    // included). Scenario-1: the network alone (no safety check) reaches the goal without a
-    // collision or an unsafe-disc violation within 1.10 × the sweep solver's T(start) (measured
-    // 1.015), its median |T_nn − T_sweep| ≤ 1.0 s on nodes 0.5 m clear of the discs (measured
-    // 0.79 s; the 0.5 s is not met yet). The wall of discs with one passage: T_nn(start)
-    // within 10 % of the sweep's (measured 53.3 against 54.75 s, where a residual-trained T
-    // tunnels to ~39 s), the learned value iteration carrying the goal round the wall.
+fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() {
+    // NeuroHJR-T with the `reach` preset on the three built-ins and the four hard worlds (a wall
+    // with one 2 m passage, a U-trap facing the start, 30 dense discs, a goal inside an arc of
+    // discs). For each, the network alone (no safety check) reaches the goal with no collision
+    // and no unsafe-disc violation within 1.10 × the sweep solver's T(start) (measured 1.004 to
+    // 1.050, docs/results.md), and its median |T_nn − T_sweep| on nodes 0.5 m clear of the discs
+    // is ≤ 0.5 s (measured 0.03 to 0.29 s) — except goal-cluster, where the fitted value
+    // iteration's min-bias leaves T_nn ≈ 2 s low behind the arc: ≤ 1.0 s there (measured
+    // 0.77 s; the 0.5 s is not met on that world, said in docs/results.md). The
+    // trainings are seeded and deterministic; the bounds leave the margins above.
     use neurohjr::report::reach_accuracy;
     use neurohjr::sim::{RolloutConfig, rollout};
-    let worlds = [
-        Scenario::builtin("scenario-1").unwrap(),
-        Scenario::hard("wall").unwrap(),
+    let names = [
+        "scenario-1",
+        "scenario-2",
+        "scenario-3",
+        "wall",
+        "u-trap",
+        "dense-30",
+        "goal-cluster",
     ];
+    let worlds: Vec<Scenario> = names
+        .iter()
+        .map(|n| Scenario::builtin(n).or_else(|_| Scenario::hard(n)).unwrap())
+        .collect();
     let trained: Vec<PinnWeights> = worlds
         .par_iter()
         .map(|s| {
             let mut t = Trainer::new(s, TrainConfig::preset(Preset::Reach), None).unwrap();
-            t.train(100, &mut |_| true);
+            t.train(1000, &mut |_| true);
             t.weights().unwrap()
         })
         .collect();
-    let acc = reach_accuracy("scenario-1", &worlds[0], &trained[0], 181);
-    println!("{acc:?}");
-    assert!(acc.median_error_s <= 1.0, "{acc:?}");
-    let mut c = ReachController::new(
-        trained[0].clone(),
-        ReachControllerSettings {
-            safety_check: false,
-            ..Default::default()
-        },
-        Default::default(),
-    );
-    let m = rollout(
-        &worlds[0],
-        worlds[0].start,
-        None,
-        &mut c,
-        &RolloutConfig::default(),
-    )
-    .metrics;
-    println!("{m:?}");
-    assert!(m.reached && !m.collided && !m.violated, "{m:?}");
-    assert!(
-        m.time_s <= 1.10 * acc.t_start_grid,
-        "{} vs {}",
-        m.time_s,
-        acc.t_start_grid
-    );
-    let wall = reach_accuracy("wall", &worlds[1], &trained[1], 181);
-    println!("{wall:?}");
-    assert!(
-        (wall.t_start_nn - wall.t_start_grid).abs() <= 0.10 * wall.t_start_grid,
-        "{wall:?}"
-    );
+    let mut failures = Vec::new();
+    for ((name, s), w) in names.iter().zip(&worlds).zip(&trained) {
+        let acc = reach_accuracy(name, s, w, 181);
+        let mut c = ReachController::new(
+            w.clone(),
+            ReachControllerSettings {
+                safety_check: false,
+                ..Default::default()
+            },
+            Default::default(),
+        );
+        let m = rollout(s, s.start, None, &mut c, &RolloutConfig::default()).metrics;
+        println!(
+            "{name}: median {:.3} s, T(start) {:.2} / {:.2} s, reached {} in {:.1} s ({:.3} ×), violated {}",
+            acc.median_error_s,
+            acc.t_start_nn,
+            acc.t_start_grid,
+            m.reached,
+            m.time_s,
+            m.time_s / acc.t_start_grid,
+            m.violated
+        );
+        let median_bound = if *name == "goal-cluster" { 1.0 } else { 0.5 };
+        let safe_and_fast =
+            m.reached && !m.collided && !m.violated && m.time_s <= 1.10 * acc.t_start_grid;
+        if !safe_and_fast {
+            failures.push(format!(
+                "{name}: route {m:?} against T(start) {}",
+                acc.t_start_grid
+            ));
+        }
+        if acc.median_error_s > median_bound {
+            failures.push(format!("{name}: accuracy {acc:?}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn a_short_reach_training_still_gets_its_target_refreshes() {
+    // The refresh interval shrinks with the epoch target so that every training sees at least
+    // MIN_REFRESHES refreshes (each carries the goal's value one move further out).
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let mut cfg = small_reach_cfg();
+    cfg.epochs = 50;
+    let mut t = Trainer::new(&s, cfg, None).unwrap();
+    assert_eq!(t.refresh_interval(), 2);
+    t.train(50, &mut |_| true);
+    assert_eq!(t.refreshes, MIN_REFRESHES);
+    let full = Trainer::new(&s, TrainConfig::preset(Preset::Reach), None).unwrap();
+    assert_eq!(full.refresh_interval(), 600);
 }
 
 #[test]

@@ -512,6 +512,23 @@ fn run_bounded(args: &[&str]) -> std::process::Output {
     panic!("{args:?} did not end within 120 s");
 }
 
+/// Runs `args` (bounded in time) and asserts a refusal: exit 2, one `error: …` line containing
+/// `word`, no panic or backtrace hint.
+fn refused_in_one_line(args: &[&str], word: &str) {
+    let out = run_bounded(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    assert!(
+        err.starts_with("error: ") && err.contains(word),
+        "{args:?}: {err}"
+    );
+    assert!(
+        !err.contains("RUST_BACKTRACE") && !err.contains("panicked"),
+        "{args:?}: {err}"
+    );
+}
+
 #[test]
 fn hostile_numbers_are_refused_with_one_line_naming_the_argument() {
     // Every numeric argument that drives work, at 0, negative, huge, non-finite or not a number:
@@ -571,19 +588,7 @@ fn hostile_numbers_are_refused_with_one_line_naming_the_argument() {
         for v in values {
             let mut args = head.clone();
             args.extend([arg, v]);
-            let out = run_bounded(&args);
-            let err = String::from_utf8_lossy(&out.stderr);
-            assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-            let name = arg.trim_start_matches('-');
-            assert!(
-                err.starts_with("error: ") && err.contains(name),
-                "{args:?}: {err}"
-            );
-            assert!(
-                !err.contains("RUST_BACKTRACE") && !err.contains("panicked"),
-                "{err}"
-            );
+            refused_in_one_line(&args, arg.trim_start_matches('-'));
         }
     }
 }
@@ -643,18 +648,7 @@ fn hostile_files_are_refused_with_one_line_naming_the_file() {
         for v in &hostile {
             let mut args = head.clone();
             args.extend([*arg, v.as_str()]);
-            let o = run_bounded(&args);
-            let err = String::from_utf8_lossy(&o.stderr);
-            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-            assert!(
-                err.starts_with("error: ") && err.contains(word),
-                "{args:?}: {err}"
-            );
-            assert!(
-                !err.contains("RUST_BACKTRACE") && !err.contains("panicked"),
-                "{args:?}: {err}"
-            );
+            refused_in_one_line(&args, word);
         }
     }
 }

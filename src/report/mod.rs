@@ -411,6 +411,10 @@ pub struct Report {
     /// The networks used, per built-in scenario (not written to the JSON report).
     #[serde(skip)]
     pub networks: Vec<(String, Scenario, PinnWeights)>,
+    /// NeuroHJR-T's networks, in the order of `networks` (empty with `reach` off; not written
+    /// to the JSON report).
+    #[serde(skip)]
+    pub reach_networks: Vec<PinnWeights>,
 }
 
 /// A trained network for a scenario, from a cache or freshly trained: `(weights, seconds,
@@ -891,5 +895,6 @@ pub fn reproduce(
         training,
         reach_accuracy: reach_accuracy_rows,
         networks: weights,
+        reach_networks: reach_weights,
     })
 }

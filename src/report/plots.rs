@@ -95,6 +95,7 @@ fn path(
     trace: &[TraceStep],
     color: RGBColor,
     label: &str,
+    mark_network: bool,
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<_>| e.to_string();
     chart
@@ -105,12 +106,13 @@ fn path(
         .map_err(e)?
         .label(label.to_string())
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
-    // Steps under the network's control, marked.
+    // Steps under the network's control, marked (NeuroHJR switches; NeuroHJR-T is the network
+    // throughout and is not marked).
     chart
         .draw_series(
             trace
                 .iter()
-                .filter(|t| t.mode == Mode::Neural)
+                .filter(|t| mark_network && t.mode == Mode::Neural)
                 .step_by(3)
                 .map(|t| Circle::new((t.p[0], t.p[1]), 2, RGBColor(200, 0, 160).filled())),
         )
@@ -141,11 +143,13 @@ fn neuro(w: &PinnWeights) -> NeuroHjrController {
     NeuroHjrController::new(w.clone(), NeuroHjrSettings::default(), Default::default())
 }
 
-/// Writes `trajectories_<name>.png`, `sensor_radius.png` (on the ablation scenario) and
-/// `value_<name>.png`; returns the files written.
+/// Writes `trajectories_<name>.png` (NeuroHJR, the grid HJR and, where `reach` has the
+/// scenario's NeuroHJR-T network, its route alone), `sensor_radius.png` (on the ablation
+/// scenario) and `value_<name>.png`; returns the files written.
 pub fn write_all(
     dir: &Path,
     nets: &[(String, Scenario, PinnWeights)],
+    reach: &[PinnWeights],
     ablation: &str,
     radii: &[f64],
     clip: f64,
@@ -153,12 +157,17 @@ pub fn write_all(
     font()?;
     let mut files = Vec::new();
     let e = |e: DrawingAreaErrorKind<_>| e.to_string();
-    for (name, s, w) in nets {
+    for (k, (name, s, w)) in nets.iter().enumerate() {
         let file = dir.join(format!("trajectories_{name}.png"));
         {
             let area = BitMapBackend::new(&file, (720, 720)).into_drawing_area();
             area.fill(&WHITE).map_err(e)?;
-            let mut chart = world(&area, s, &format!("{name}: NeuroHJR vs conventional HJR"))?;
+            let title = if reach.get(k).is_some() {
+                format!("{name}: NeuroHJR, conventional HJR, NeuroHJR-T")
+            } else {
+                format!("{name}: NeuroHJR vs conventional HJR")
+            };
+            let mut chart = world(&area, s, &title)?;
             obstacles(&mut chart, s)?;
             let cfg = RolloutConfig::default();
             let nn = rollout(s, s.start, None, &mut neuro(w), &cfg);
@@ -169,12 +178,32 @@ pub fn write_all(
                 &hj.trace,
                 RGBColor(230, 120, 0),
                 "conventional HJR",
+                true,
             )?;
+            if let Some(wt) = reach.get(k) {
+                let mut c = crate::pinn::ReachController::new(
+                    wt.clone(),
+                    crate::pinn::ReachControllerSettings {
+                        safety_check: false,
+                        ..Default::default()
+                    },
+                    Default::default(),
+                );
+                let t = rollout(s, s.start, None, &mut c, &cfg);
+                path(
+                    &mut chart,
+                    &t.trace,
+                    RGBColor(0, 150, 150),
+                    "NeuroHJR-T alone",
+                    false,
+                )?;
+            }
             path(
                 &mut chart,
                 &nn.trace,
                 RGBColor(20, 80, 220),
                 "NeuroHJR (dots: network; green: safety check)",
+                true,
             )?;
             legend(&mut chart)?;
             area.present().map_err(e)?;
@@ -281,6 +310,7 @@ pub fn write_all(
                         &rec.trace,
                         c,
                         &format!("{}, ρ = {rho} m", rule.name()),
+                        true,
                     )?;
                 }
             }

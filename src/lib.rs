@@ -19,11 +19,15 @@ mod par;
 
 /// Parses JSON text holding one object into `T`; an error names the field it is about
 /// (`obstacles[2][0]: invalid type: …`) as well as the line and column. A UTF-8 byte-order mark
-/// is skipped; anything but an object is refused (serde would read an array positionally).
-pub fn from_json_named<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+/// is skipped; anything but an object is refused with `not_object` (serde would read an array
+/// positionally as the fields in order).
+pub fn from_json_named<T: serde::de::DeserializeOwned>(
+    text: &str,
+    not_object: &str,
+) -> Result<T, String> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     if !text.trim_start().starts_with('{') {
-        return Err("expected a JSON object `{…}`".into());
+        return Err(not_object.into());
     }
     let mut de = serde_json::Deserializer::from_str(text);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {

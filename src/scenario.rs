@@ -197,15 +197,11 @@ impl Scenario {
 
     /// Parses and validates a scenario from JSON text.
     pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
-        // A UTF-8 byte-order mark is not part of the JSON; a scenario is an object (serde would
-        // read an array positionally as the fields in order).
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        if !text.trim_start().starts_with('{') {
-            return Err(ScenarioError::Json(
-                "a scenario is a JSON object `{…}` (see the README's scenario format)".into(),
-            ));
-        }
-        let s: Scenario = crate::from_json_named(text).map_err(ScenarioError::Json)?;
+        let s: Scenario = crate::from_json_named(
+            text,
+            "a scenario is a JSON object `{…}` (see the README's scenario format)",
+        )
+        .map_err(ScenarioError::Json)?;
         s.validate()?;
         Ok(s)
     }

@@ -186,7 +186,8 @@ impl PinnWeights {
 
     /// Parses and checks weights from JSON: shapes consistent with the config, all finite.
     pub fn from_json(text: &str) -> Result<Self, PinnError> {
-        let w: PinnWeights = crate::from_json_named(text).map_err(PinnError::Model)?;
+        let w: PinnWeights = crate::from_json_named(text, "a model file is a JSON object `{…}`")
+            .map_err(PinnError::Model)?;
         w.validate()?;
         Ok(w)
     }

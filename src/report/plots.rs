@@ -181,15 +181,17 @@ pub fn write_all(
                 true,
             )?;
             if let Some(wt) = reach.get(k) {
-                let mut c = crate::pinn::ReachController::new(
-                    wt.clone(),
-                    crate::pinn::ReachControllerSettings {
+                // NeuroHJR-T alone, built as every network controller is.
+                let mut c = crate::pinn::network_controller(
+                    wt,
+                    NeuroHjrSettings {
                         safety_check: false,
                         ..Default::default()
                     },
+                    crate::pinn::Engage::Start,
                     Default::default(),
                 );
-                let t = rollout(s, s.start, None, &mut c, &cfg);
+                let t = rollout(s, s.start, None, c.as_mut(), &cfg);
                 path(
                     &mut chart,
                     &t.trace,

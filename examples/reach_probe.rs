@@ -2,7 +2,7 @@
 //! sweep solver and its routes alone: `cargo run --release --example reach_probe -- wall`.
 //!
 //! The world is a built-in (`scenario-1` …) or a hard world (`wall`, `u-trap`, `dense-30`,
-//! `goal-cluster`) or `random-<seed>` (10 discs in the built-ins' corridor). Environment overrides for experiments: `EPOCHS`, `LR`, `LREND` (0: constant),
+//! `goal-cluster`) or `random-<seed>` (10 discs in the built-ins' corridor) or a scenario file `NAME.json`. Environment overrides for experiments: `EPOCHS`, `LR`, `LREND` (0: constant),
 //! `REFRESH`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `SEED`, `LOOK` (lookahead s), `DIP` (dip
 //! tolerance s); `SAVE=FILE` writes the weights, `LOAD=FILE` skips training; `MAP=1` prints the
 //! mean signed error T_nn − T_sweep over 5 m blocks (top row: the top of the world); `STALL=1`
@@ -29,6 +29,9 @@ fn main() -> Result<(), String> {
         .and_then(|k| k.parse::<u64>().ok())
     {
         Some(seed) => Scenario::random(seed, 10, neurohjr::scenario::Placement::Corridor(7.0)),
+        None if name.ends_with(".json") => std::fs::read_to_string(&name)
+            .map_err(|e| neurohjr::scenario::ScenarioError::Json(e.to_string()))
+            .and_then(|t| Scenario::from_json(&t)),
         None => Scenario::builtin(&name).or_else(|_| Scenario::hard(&name)),
     }
     .map_err(|e| e.to_string())?;

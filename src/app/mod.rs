@@ -293,6 +293,7 @@ impl NeuroHjrApp {
             sensor_range: state.sensor_range,
             ..RunSettings::default()
         };
+        let retrain_steps = state.preset.retrain_steps();
         let mut app = Self {
             state,
             scenario_version: 1,
@@ -300,7 +301,7 @@ impl NeuroHjrApp {
             wake,
             train: TrainView::default(),
             live_retrain: true,
-            retrain_steps: 300,
+            retrain_steps,
             run_settings,
             sent_runs: None,
             sent_config: None,
@@ -457,6 +458,12 @@ impl NeuroHjrApp {
         }
         log_line("worker restarted");
         self.info("compute worker restarted");
+    }
+
+    /// Steps of the retrain after each edit (by default the preset's,
+    /// [`crate::pinn::Preset::retrain_steps`]).
+    pub fn retrain_steps(&self) -> usize {
+        self.retrain_steps
     }
 
     /// Turns live retraining after edits on or off.

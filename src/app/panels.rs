@@ -248,6 +248,7 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         app.settings_mut().lr = c.lr;
         app.settings_mut().n_collocation = c.sampling.n_collocation;
         app.settings_mut().n_boundary = c.sampling.n_boundary;
+        app.set_retrain_steps(preset.retrain_steps());
     }
     ui.horizontal(|ui| {
         ui.label("epochs");

@@ -24,7 +24,8 @@ pub use reach::{
 };
 pub use sampling::{Samples, SamplingConfig, normal, sample};
 pub use train::{
-    MAX_EPOCHS, MAX_NAN_STREAK, MIN_REFRESHES, Preset, StepReport, TrainConfig, Trainer,
+    MAX_EPOCHS, MAX_NAN_STREAK, MIN_REFRESHES, Preset, RETRAIN_LR_FRACTION, RETRAIN_REFRESHES,
+    StepReport, TrainConfig, Trainer,
 };
 pub use weights::{Layer, PinnWeights};
 

@@ -48,6 +48,17 @@ impl Preset {
             Preset::Reach => "reach",
         }
     }
+
+    /// Steps of the app's live retrain after an edit, by default: 300 for the paper's kind, 1000
+    /// for NeuroHJR-T, whose time must move its shadow behind a moved obstacle (300 steps left
+    /// 4 of 12 edited built-ins stalled, 1000 none: `cargo run --release --example
+    /// reach_retrain`, docs/method.md).
+    pub fn retrain_steps(self) -> usize {
+        match self {
+            Preset::Paper | Preset::Interactive => 300,
+            Preset::Reach => 1000,
+        }
+    }
 }
 
 impl std::str::FromStr for Preset {
@@ -231,6 +242,17 @@ pub const MAX_NAN_STREAK: usize = 20;
 /// [`Trainer::refresh_interval`]): the preset's 15 000 steps at one refresh every 600.
 pub const MIN_REFRESHES: usize = 25;
 
+/// The fewest Bellman target refreshes a retrain after an edit gets (see
+/// [`Trainer::begin_retrain`]): the old network's time is too low where an obstacle now stands,
+/// and value iteration from below raises it by about one move per refresh, so the refreshes of a
+/// retrain must come close together (measured: `cargo run --release --example reach_retrain`).
+pub const RETRAIN_REFRESHES: usize = 12;
+
+/// The fraction of `lr` a decaying schedule (`lr_end` set) restarts from for a retrain: the end of
+/// the schedule is too slow to move the network in a few hundred steps, its start too wild for a
+/// network that is nearly right everywhere else.
+pub const RETRAIN_LR_FRACTION: f64 = 1.0 / 3.0;
+
 /// The training loop over one scenario.
 ///
 /// ```
@@ -261,6 +283,8 @@ pub struct Trainer {
     geometry: Geometry,
     points_host: Vec<[f32; 2]>,
     refreshed_at: Option<usize>,
+    /// The retrain in progress after an edit: (first step, steps).
+    retrain: Option<(usize, usize)>,
     /// Bellman target refreshes so far (NeuroHJR-T).
     pub refreshes: usize,
     scenario_hash: String,
@@ -423,6 +447,7 @@ impl Trainer {
             geometry: Geometry::new(s, &cfg.reach, cfg.model.u_max),
             points_host: samples.points.clone(),
             refreshed_at: None,
+            retrain: None,
             refreshes: usize::from(warm.is_some()),
             scenario_hash: s.content_hash(),
             device,
@@ -467,12 +492,24 @@ impl Trainer {
     }
 
     /// The learning rate of the next step: `lr`, or its cosine decay towards `lr_end` (held at
-    /// `lr_end` after `epochs`).
+    /// `lr_end` after `epochs`). During a retrain ([`Trainer::begin_retrain`]) a decaying
+    /// schedule runs again over the retrain's steps, from [`RETRAIN_LR_FRACTION`] × `lr`, when
+    /// that is the larger.
     pub fn lr_now(&self) -> f64 {
+        let cosine = |from: f64, end: f64, f: f64| {
+            end + 0.5 * (from - end) * (1.0 + (std::f64::consts::PI * f.clamp(0.0, 1.0)).cos())
+        };
         match self.cfg.lr_end {
             Some(end) if self.cfg.epochs > 0 => {
-                let f = (self.epoch as f64 / self.cfg.epochs as f64).min(1.0);
-                end + 0.5 * (self.cfg.lr - end) * (1.0 + (std::f64::consts::PI * f).cos())
+                let main = cosine(self.cfg.lr, end, self.epoch as f64 / self.cfg.epochs as f64);
+                match self.retrain_now() {
+                    Some((from, n)) => main.max(cosine(
+                        self.cfg.lr * RETRAIN_LR_FRACTION,
+                        end,
+                        (self.epoch - from) as f64 / n as f64,
+                    )),
+                    None => main,
+                }
             }
             _ => self.cfg.lr,
         }
@@ -480,13 +517,33 @@ impl Trainer {
 
     /// Steps between two refreshes of NeuroHJR-T's targets: `reach.refresh`, or fewer when the
     /// epoch target would otherwise see less than [`MIN_REFRESHES`] of them (each refresh carries
-    /// the goal's value one move further out, so a short training needs them closer together).
+    /// the goal's value one move further out, so a short training needs them closer together),
+    /// or, during a retrain, fewer when the retrain would see less than [`RETRAIN_REFRESHES`].
     pub fn refresh_interval(&self) -> usize {
-        self.cfg
+        let main = self
+            .cfg
             .reach
             .refresh
-            .min(self.cfg.epochs.div_ceil(MIN_REFRESHES))
-            .max(1)
+            .min(self.cfg.epochs.div_ceil(MIN_REFRESHES));
+        match self.retrain_now() {
+            Some((_, n)) => main.min(n.div_ceil(RETRAIN_REFRESHES)),
+            None => main,
+        }
+        .max(1)
+    }
+
+    /// Starts a retrain of `steps` steps from the current weights (after an edit, with
+    /// [`Trainer::set_scenario`]): for its steps, NeuroHJR-T's targets are refreshed at least
+    /// [`RETRAIN_REFRESHES`] times and a decaying learning rate restarts (see
+    /// [`Trainer::lr_now`]). The paper's kind with a constant rate trains as before.
+    pub fn begin_retrain(&mut self, steps: usize) {
+        self.retrain = (steps > 0).then_some((self.epoch, steps));
+    }
+
+    /// The retrain in progress, if the current step is inside one.
+    fn retrain_now(&self) -> Option<(usize, usize)> {
+        self.retrain
+            .filter(|&(from, n)| self.epoch >= from && self.epoch < from + n)
     }
 
     /// Recomputes NeuroHJR-T's Bellman targets now from the current network (what every

@@ -271,6 +271,9 @@ impl Engine {
             && self.ensure_trainer()
         {
             let from = self.epoch();
+            if let Some(t) = self.trainer.as_mut() {
+                t.begin_retrain(n);
+            }
             self.target = if self.training {
                 self.target.max(from + n)
             } else {

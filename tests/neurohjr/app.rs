@@ -31,6 +31,20 @@ fn a_link_sets_the_world_and_a_bad_link_falls_back_to_the_default() {
 }
 
 #[test]
+fn the_retrain_budget_follows_the_preset_of_the_state() {
+    // A NeuroHJR-T state retrains 1000 steps after each edit, the paper's kind 300.
+    let idle = NeuroHjrApp::with_state(String::new(), String::new(), None, None);
+    assert_eq!(idle.retrain_steps(), 300);
+    let shared = SharedState {
+        preset: neurohjr::pinn::Preset::Reach,
+        ..SharedState::default()
+    };
+    let app = NeuroHjrApp::with_state(String::new(), format!("#s={}", shared.encode()), None, None);
+    assert_eq!(app.state().preset, neurohjr::pinn::Preset::Reach);
+    assert_eq!(app.retrain_steps(), 1000);
+}
+
+#[test]
 fn autotrain_in_the_query_starts_training_with_a_shared_state() {
     let shared = SharedState {
         epochs: 3,

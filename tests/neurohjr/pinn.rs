@@ -566,7 +566,9 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
     // is ≤ 0.5 s (measured 0.03 to 0.29 s) — except goal-cluster, where the fitted value
     // iteration's min-bias leaves T_nn ≈ 2 s low behind the arc: ≤ 1.0 s there (measured
     // 0.77 s; the 0.5 s is not met on that world, said in docs/results.md). The
-    // trainings are seeded and deterministic; the bounds leave the margins above.
+    // trainings are seeded and deterministic; the bounds leave the margins above. Scenario-1 is
+    // also edited (an obstacle onto its route) and retrained as the app does after a drag, and
+    // held to the same criteria on the edited world (measured 1.012 ×, median 0.03 s).
     use neurohjr::report::reach_accuracy;
     use neurohjr::sim::{RolloutConfig, rollout};
     let names = [
@@ -582,25 +584,45 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
         .iter()
         .map(|n| Scenario::builtin(n).or_else(|_| Scenario::hard(n)).unwrap())
         .collect();
-    let trained: Vec<PinnWeights> = worlds
+    let alone = || ReachControllerSettings {
+        safety_check: false,
+        ..Default::default()
+    };
+    let trained: Vec<(PinnWeights, Option<(Scenario, PinnWeights)>)> = worlds
         .par_iter()
-        .map(|s| {
+        .zip(&names)
+        .map(|(s, name)| {
             let mut t = Trainer::new(s, TrainConfig::preset(Preset::Reach), None).unwrap();
             t.train(1000, &mut |_| true);
-            t.weights().unwrap()
+            let w = t.weights().unwrap();
+            // The app's live retrain on scenario-1: obstacle 1 moved onto the network's own
+            // route half-way along it, the same trainer (weights and Adam state) retrained for
+            // the reach preset's budget, as the worker does after a drag.
+            let edited = (*name == "scenario-1").then(|| {
+                let mut c = ReachController::new(w.clone(), alone(), Default::default());
+                let r = rollout(s, s.start, None, &mut c, &RolloutConfig::default());
+                let mut e = s.clone();
+                e.obstacles[1] = r.trace[r.trace.len() / 2].p;
+                t.set_scenario(&e);
+                let n = Preset::Reach.retrain_steps();
+                t.begin_retrain(n);
+                t.step(n);
+                (e, t.weights().unwrap())
+            });
+            (w, edited)
         })
         .collect();
     let mut failures = Vec::new();
-    for ((name, s), w) in names.iter().zip(&worlds).zip(&trained) {
-        let acc = reach_accuracy(name, s, w, 181);
-        let mut c = ReachController::new(
-            w.clone(),
-            ReachControllerSettings {
-                safety_check: false,
-                ..Default::default()
-            },
-            Default::default(),
-        );
+    let mut checks: Vec<(String, &Scenario, &PinnWeights)> = Vec::new();
+    for ((name, s), (w, edited)) in names.iter().zip(&worlds).zip(&trained) {
+        checks.push((name.to_string(), s, w));
+        if let Some((e, ew)) = edited {
+            checks.push((format!("{name} edited and retrained"), e, ew));
+        }
+    }
+    for (name, s, w) in checks {
+        let acc = reach_accuracy(&name, s, w, 181);
+        let mut c = ReachController::new(w.clone(), alone(), Default::default());
         let m = rollout(s, s.start, None, &mut c, &RolloutConfig::default()).metrics;
         println!(
             "{name}: median {:.3} s, T(start) {:.2} / {:.2} s, reached {} in {:.1} s ({:.3} ×), violated {}",
@@ -612,7 +634,7 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
             m.time_s / acc.t_start_grid,
             m.violated
         );
-        let median_bound = if *name == "goal-cluster" { 1.0 } else { 0.5 };
+        let median_bound = if name == "goal-cluster" { 1.0 } else { 0.5 };
         let safe_and_fast =
             m.reached && !m.collided && !m.violated && m.time_s <= 1.10 * acc.t_start_grid;
         if !safe_and_fast {
@@ -641,6 +663,53 @@ fn a_short_reach_training_still_gets_its_target_refreshes() {
     assert_eq!(t.refreshes, MIN_REFRESHES);
     let full = Trainer::new(&s, TrainConfig::preset(Preset::Reach), None).unwrap();
     assert_eq!(full.refresh_interval(), 600);
+}
+
+#[test]
+fn a_retrain_after_an_edit_gets_its_own_refreshes_and_learning_rate() {
+    // After an edit the worker calls `begin_retrain(n)`: during those n steps NeuroHJR-T's targets
+    // are refreshed at least RETRAIN_REFRESHES times (the first at once, for the new world), and
+    // a decaying schedule restarts from RETRAIN_LR_FRACTION × lr towards lr_end; afterwards the
+    // trainer is back on its own schedule. The paper's kind (constant rate) is unaffected.
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let mut cfg = small_reach_cfg();
+    cfg.epochs = 2500;
+    cfg.reach.refresh = 600;
+    let mut t = Trainer::new(&s, cfg, None).unwrap();
+    t.train(2500, &mut |_| true);
+    let end = cfg.lr_end.unwrap();
+    assert!((t.lr_now() - end).abs() < 1e-12, "{}", t.lr_now());
+    let (interval, refreshes) = (t.refresh_interval(), t.refreshes);
+    assert_eq!(interval, 2500usize.div_ceil(MIN_REFRESHES));
+    let mut moved = s.clone();
+    moved.obstacles[0][0] += 3.0;
+    t.set_scenario(&moved);
+    t.begin_retrain(120);
+    assert_eq!(t.refresh_interval(), 120usize.div_ceil(RETRAIN_REFRESHES));
+    let start = t.lr_now();
+    assert!(
+        (start - cfg.lr * RETRAIN_LR_FRACTION).abs() < 1e-12,
+        "{start}"
+    );
+    t.step(60);
+    let mid = t.lr_now();
+    assert!(mid < start && mid > end, "{mid}");
+    t.step(60);
+    assert_eq!(t.refreshes - refreshes, RETRAIN_REFRESHES);
+    assert!((t.lr_now() - end).abs() < 1e-12);
+    assert_eq!(t.refresh_interval(), interval);
+    // The interactive preset's constant rate stays constant through a retrain.
+    let mut c = TrainConfig::preset(Preset::Interactive);
+    c.model.hidden = 16;
+    c.sampling.n_collocation = 200;
+    c.sampling.n_boundary = 100;
+    let mut t = Trainer::new(&s, c, None).unwrap();
+    t.step(3);
+    t.begin_retrain(50);
+    assert_eq!(t.lr_now(), c.lr);
+    // The app's default budgets.
+    assert_eq!(Preset::Interactive.retrain_steps(), 300);
+    assert_eq!(Preset::Reach.retrain_steps(), 1000);
 }
 
 #[test]

@@ -25,6 +25,15 @@ struct Field {
     /// Scratch: one-sided differences along x and y on the padded grid.
     dx: Vec<f64>,
     dy: Vec<f64>,
+    /// Per padded node: inside an unsafe disc or a barrier, where the update is ENO2 whatever
+    /// the scheme. WENO5 there, against the obstacle clamp's kinks, is not monotone enough: on a
+    /// wall of overlapping discs its overshoots let the front creep through the wall (the `wall`
+    /// world at 181 nodes: reached up to 24 s early below it, mean |Δ| 3.35 s against the sweep;
+    /// 0.12 s with ENO2 inside; at 121 nodes 6.4 s → 0.42 s, a residual leak). ENO2 also within
+    /// one cell of the discs removes that too but costs accuracy beside every obstacle (the
+    /// built-ins' mean error against the 361-node sweep 0.05–0.07 → 0.07–0.11 s), so it is not
+    /// done (docs/method.md).
+    near: Vec<bool>,
 }
 
 impl Field {
@@ -89,26 +98,37 @@ impl Field {
             }
         });
         let (u, spatial, flux) = (self.u_max, self.spatial, self.flux);
-        let (dx_r, dy_r) = (&dx, &dy);
+        let (dx_r, dy_r, near) = (&dx, &dy, &self.near);
         for_rows(out, pw, |jp, row| {
             if !(GHOST..GHOST + ny).contains(&jp) {
                 return;
             }
-            // One loop per scheme, so that each is branch-free over the row and vectorises.
             let base = jp * pw;
-            match (spatial, flux) {
-                (Spatial::Weno5, Flux::LaxFriedrichs) => {
-                    rate_row::<true, true>(dx_r, dy_r, base, pw, nx, u, row)
+            // Runs of nodes of one scheme (ENO2 inside obstacles), one loop per scheme, so that
+            // each is branch-free over its run and vectorises.
+            let mut i = GHOST;
+            while i < GHOST + nx {
+                let eno = spatial == Spatial::Eno2 || near[base + i];
+                let mut end = i + 1;
+                while end < GHOST + nx && (spatial == Spatial::Eno2 || near[base + end]) == eno {
+                    end += 1;
                 }
-                (Spatial::Weno5, Flux::Godunov) => {
-                    rate_row::<true, false>(dx_r, dy_r, base, pw, nx, u, row)
+                let run = (i, end);
+                match (eno, flux) {
+                    (false, Flux::LaxFriedrichs) => {
+                        rate_row::<true, true>(dx_r, dy_r, base, pw, run, u, row)
+                    }
+                    (false, Flux::Godunov) => {
+                        rate_row::<true, false>(dx_r, dy_r, base, pw, run, u, row)
+                    }
+                    (true, Flux::LaxFriedrichs) => {
+                        rate_row::<false, true>(dx_r, dy_r, base, pw, run, u, row)
+                    }
+                    (true, Flux::Godunov) => {
+                        rate_row::<false, false>(dx_r, dy_r, base, pw, run, u, row)
+                    }
                 }
-                (Spatial::Eno2, Flux::LaxFriedrichs) => {
-                    rate_row::<false, true>(dx_r, dy_r, base, pw, nx, u, row)
-                }
-                (Spatial::Eno2, Flux::Godunov) => {
-                    rate_row::<false, false>(dx_r, dy_r, base, pw, nx, u, row)
-                }
+                i = end;
             }
         });
         self.dx = dx;
@@ -116,8 +136,9 @@ impl Field {
     }
 }
 
-/// −Ĥ at the interior nodes of one padded row starting at `base` (WENO5 or ENO2, Lax-Friedrichs
-/// or Godunov), from the backward differences `dx`, `dy`.
+/// −Ĥ at the padded columns `run` (a half-open range of interior nodes) of one padded row
+/// starting at `base` (WENO5 or ENO2, Lax-Friedrichs or Godunov), from the backward differences
+/// `dx`, `dy`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn rate_row<const WENO: bool, const LF: bool>(
@@ -125,12 +146,12 @@ fn rate_row<const WENO: bool, const LF: bool>(
     dy: &[f64],
     base: usize,
     pw: usize,
-    nx: usize,
+    run: (usize, usize),
     u: f64,
     row: &mut [f64],
 ) {
     let spatial = if WENO { Spatial::Weno5 } else { Spatial::Eno2 };
-    for (i, out) in row.iter_mut().enumerate().take(GHOST + nx).skip(GHOST) {
+    for (i, out) in row.iter_mut().enumerate().take(run.1).skip(run.0) {
         let k = base + i;
         let (xm, xp) = one_sided(spatial, dx, k, 1);
         let (ym, yp) = one_sided(spatial, dy, k, pw);
@@ -242,6 +263,7 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         flux: settings.flux,
         dx: vec![0.0; pw * ph],
         dy: vec![0.0; pw * ph],
+        near: vec![false; pw * ph],
     };
     let rd = s.unsafe_radius();
     let barrier = 2.0 * g.hx.max(g.hy);
@@ -298,6 +320,10 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
                 phi[k] = phi[k].max(barrier);
             }
         }
+    }
+    // The obstacle nodes (inside an unsafe disc, or a barrier) are updated with ENO2.
+    for (n, o) in f.near.iter_mut().zip(&obst) {
+        *n = *o > 0.0;
     }
     let mut t = setup.init.clone();
     for (k, v) in t.iter_mut().enumerate() {

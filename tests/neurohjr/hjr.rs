@@ -117,6 +117,20 @@ fn methods_agree_with_obstacles() {
 }
 
 #[test]
+fn levelset_does_not_leak_through_a_wall_of_discs() {
+    // The `wall` world: overlapping discs across the world with one 2 m passage. With WENO5
+    // inside the discs the level set crept through the wall (181 nodes: mean |ΔT| 3.35 s against
+    // the sweep, max 23.9 s below the wall; 361 nodes: 5.8 s). With ENO2 inside: mean 0.12 s,
+    // max 0.82 s at 181 nodes; the bounds hold that with room and fail for the leak.
+    let s = Scenario::hard("wall").unwrap();
+    let (max, mean, mismatch, start) = compare(&s, 181, hjr::Flux::LaxFriedrichs);
+    println!("wall 181: max {max:.3} mean {mean:.3} start {start:.3} mismatches {mismatch}");
+    assert!(mean < 0.3, "mean {mean}");
+    assert!(max < 2.0, "max {max}");
+    assert!(start < 0.5, "start {start}");
+}
+
+#[test]
 fn obstacles_only_increase_the_value() {
     let s = Scenario::builtin("scenario-2").unwrap();
     let free = Scenario {

@@ -248,9 +248,9 @@ pub const MIN_REFRESHES: usize = 25;
 /// retrain must come close together (measured: `cargo run --release --example reach_retrain`).
 pub const RETRAIN_REFRESHES: usize = 12;
 
-/// The fraction of `lr` a decaying schedule (`lr_end` set) restarts from for a retrain: the end of
-/// the schedule is too slow to move the network in a few hundred steps, its start too wild for a
-/// network that is nearly right everywhere else.
+/// The fraction of `lr` a decaying schedule (`lr_end` set) restarts from for a retrain: at the
+/// schedule's end (1e-4 for the reach preset) a few hundred steps barely move the network; a
+/// third of its start (1e-3) is the rate measured (`examples/reach_retrain.rs`, docs/method.md).
 pub const RETRAIN_LR_FRACTION: f64 = 1.0 / 3.0;
 
 /// The training loop over one scenario.
@@ -543,7 +543,7 @@ impl Trainer {
     /// The retrain in progress, if the current step is inside one.
     fn retrain_now(&self) -> Option<(usize, usize)> {
         self.retrain
-            .filter(|&(from, n)| self.epoch >= from && self.epoch < from + n)
+            .filter(|&(from, n)| self.epoch >= from && self.epoch < from.saturating_add(n))
     }
 
     /// Recomputes NeuroHJR-T's Bellman targets now from the current network (what every

@@ -20,20 +20,20 @@ struct Field {
     hx: f64,
     hy: f64,
     u_max: f64,
-    spatial: Spatial,
     flux: Flux,
     /// Scratch: one-sided differences along x and y on the padded grid.
     dx: Vec<f64>,
     dy: Vec<f64>,
-    /// Per padded node: inside an unsafe disc or a barrier, where the update is ENO2 whatever
-    /// the scheme. WENO5 there, against the obstacle clamp's kinks, is not monotone enough: on a
-    /// wall of overlapping discs its overshoots let the front creep through the wall (the `wall`
+    /// Per padded node: updated with ENO2 — every node with `Spatial::Eno2`; with WENO5 the
+    /// nodes inside an unsafe disc or a barrier. WENO5 there, against the obstacle clamp's
+    /// kinks, is not monotone enough: on a wall of overlapping discs its overshoots let the
+    /// front creep through the wall (the `wall`
     /// world at 181 nodes: reached up to 24 s early below it, mean |Δ| 3.35 s against the sweep;
     /// 0.12 s with ENO2 inside; at 121 nodes 6.4 s → 0.42 s, a residual leak). ENO2 also within
     /// one cell of the discs removes that too but costs accuracy beside every obstacle (the
     /// built-ins' mean error against the 361-node sweep 0.05–0.07 → 0.07–0.11 s), so it is not
     /// done (docs/method.md).
-    near: Vec<bool>,
+    eno2: Vec<bool>,
 }
 
 impl Field {
@@ -97,8 +97,8 @@ impl Field {
                 row[i] = (here[i] - above[i]) * ihy;
             }
         });
-        let (u, spatial, flux) = (self.u_max, self.spatial, self.flux);
-        let (dx_r, dy_r, near) = (&dx, &dy, &self.near);
+        let (u, flux) = (self.u_max, self.flux);
+        let (dx_r, dy_r, eno2) = (&dx, &dy, &self.eno2);
         for_rows(out, pw, |jp, row| {
             if !(GHOST..GHOST + ny).contains(&jp) {
                 return;
@@ -108,9 +108,9 @@ impl Field {
             // each is branch-free over its run and vectorises.
             let mut i = GHOST;
             while i < GHOST + nx {
-                let eno = spatial == Spatial::Eno2 || near[base + i];
+                let eno = eno2[base + i];
                 let mut end = i + 1;
-                while end < GHOST + nx && (spatial == Spatial::Eno2 || near[base + end]) == eno {
+                while end < GHOST + nx && eno2[base + end] == eno {
                     end += 1;
                 }
                 let run = (i, end);
@@ -259,11 +259,10 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         hx: g.hx,
         hy: g.hy,
         u_max: settings.u_max,
-        spatial: settings.spatial,
         flux: settings.flux,
         dx: vec![0.0; pw * ph],
         dy: vec![0.0; pw * ph],
-        near: vec![false; pw * ph],
+        eno2: vec![false; pw * ph],
     };
     let rd = s.unsafe_radius();
     let barrier = 2.0 * g.hx.max(g.hy);
@@ -321,9 +320,9 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             }
         }
     }
-    // The obstacle nodes (inside an unsafe disc, or a barrier) are updated with ENO2.
-    for (n, o) in f.near.iter_mut().zip(&obst) {
-        *n = *o > 0.0;
+    // ENO2 everywhere, or (WENO5) at the obstacle nodes: inside an unsafe disc, or a barrier.
+    for (e, o) in f.eno2.iter_mut().zip(&obst) {
+        *e = settings.spatial == Spatial::Eno2 || *o > 0.0;
     }
     let mut t = setup.init.clone();
     for (k, v) in t.iter_mut().enumerate() {

@@ -11,7 +11,7 @@
 //!   uniform safe starts with the safety check off and on.
 //!
 //! Controller settings from the environment in every mode: `SRC=1` (the value-head control
-//! source), `BAND=b` (filter band), `NOSHIELD=1` (the network alone); `TRACE=1` prints the run.
+//! source), `BAND=b` (filter band), `NO_SAFETY_CHECK=1` (the network alone); `TRACE=1` prints the run.
 use neurohjr::pinn::*;
 use neurohjr::report::{ReproduceConfig, accuracy, verify};
 use neurohjr::scenario::Scenario;
@@ -39,7 +39,7 @@ fn settings() -> NeuroHjrSettings {
         st.source = ControlSource::Value;
     }
     st.filter_band = env("BAND", st.filter_band);
-    st.safety_check = std::env::var("NOSHIELD").is_err();
+    st.safety_check = std::env::var("NO_SAFETY_CHECK").is_err();
     st
 }
 

@@ -513,7 +513,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 "length m",
                 "clear. m",
                 "coll.",
-                "vetoed",
+                "safety check",
                 "compute s",
             ] {
                 ui.strong(h);
@@ -527,7 +527,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 ui.label(format!("{:.1}", m.path_length_m));
                 ui.label(format!("{:.2}", m.min_clearance_m));
                 ui.label(if m.collided { "1" } else { "0" });
-                ui.label(m.vetoed_steps.to_string())
+                ui.label(m.safety_check_steps.to_string())
                     .on_hover_text("steps the safety check replaced");
                 ui.label(format!("{:.3}", m.compute_s));
                 ui.end_row();

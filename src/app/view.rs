@@ -92,7 +92,7 @@ fn mode_color(m: Mode) -> Color32 {
     match m {
         Mode::Straight => Color32::from_rgb(60, 110, 210),
         Mode::Neural => Color32::from_rgb(200, 40, 160),
-        Mode::Vetoed => Color32::from_rgb(20, 170, 90),
+        Mode::SafetyCheck => Color32::from_rgb(20, 170, 90),
         Mode::Hjr => Color32::from_rgb(235, 130, 0),
         Mode::Hold => Color32::from_rgb(220, 30, 30),
     }
@@ -318,7 +318,7 @@ fn sensed_by(rec: &RunRecord, t: f64, n: usize) -> Vec<bool> {
 /// Whether the step from mode `a` to mode `b` hands over between the straight line and the
 /// network (either way).
 fn switched(a: Mode, b: Mode) -> bool {
-    let net = |m: Mode| matches!(m, Mode::Neural | Mode::Vetoed);
+    let net = |m: Mode| matches!(m, Mode::Neural | Mode::SafetyCheck);
     (a == Mode::Straight && net(b)) || (net(a) && b == Mode::Straight)
 }
 
@@ -521,7 +521,7 @@ fn legend(ui: &Ui, area: Rect) {
     for (m, name) in [
         (Mode::Straight, "straight line"),
         (Mode::Neural, "NeuroHJR control"),
-        (Mode::Vetoed, "NeuroHJR vetoed by the safety check"),
+        (Mode::SafetyCheck, "NeuroHJR replaced by the safety check"),
         (Mode::Hjr, "grid HJR control"),
     ] {
         let p = pos2(area.left() + 8.0, y + 5.0);

@@ -79,7 +79,7 @@ pub struct NeuroHjrSettings {
     /// One-step safety check against the sensed obstacles, the same check the grid policy makes:
     /// where the network's command would step into a sensed unsafe disc (or deeper into one),
     /// or out of the world, the safe direction of [`CHECK_DIRECTIONS`] closest to it is driven
-    /// instead, and the step is recorded as [`Mode::Vetoed`]. Default true; false shows the
+    /// instead, and the step is recorded as [`Mode::SafetyCheck`]. Default true; false shows the
     /// network alone.
     pub safety_check: bool,
 }
@@ -262,14 +262,14 @@ impl Controller for NeuroHjrController {
             let u = self.full_speed(base);
             let filtered = self.filter(u, v, g, p, obs.map.goal);
             let u = self.full_speed(filtered);
-            let (u, vetoed) = if self.settings.safety_check {
+            let (u, replaced) = if self.settings.safety_check {
                 safety_check(p, u, obs.map, &self.dynamics)
             } else {
                 (u, false)
             };
             ControlOutput {
                 u,
-                mode: if vetoed { Mode::Vetoed } else { Mode::Neural },
+                mode: if replaced { Mode::SafetyCheck } else { Mode::Neural },
                 replanned: false,
                 work: 1,
                 unreachable: false,
@@ -427,14 +427,14 @@ impl Controller for ReachController {
             &self.settings.policy,
             &self.dynamics,
         );
-        let (u, vetoed) = match u {
+        let (u, replaced) = match u {
             Some(u) if self.settings.safety_check => safety_check(p, u, obs.map, &self.dynamics),
             Some(u) => (u, false),
             None => ([0.0, 0.0], false),
         };
         ControlOutput {
             u,
-            mode: if vetoed { Mode::Vetoed } else { Mode::Neural },
+            mode: if replaced { Mode::SafetyCheck } else { Mode::Neural },
             replanned: false,
             work: 1,
             unreachable: false,

@@ -289,8 +289,8 @@ pub struct VerifyRow {
     #[serde(alias = "shield")]
     pub safety_check: bool,
     /// Steps the safety check replaced, over all K rollouts.
-    #[serde(default, alias = "shielded_steps")]
-    pub vetoed_steps: usize,
+    #[serde(default, alias = "vetoed_steps", alias = "shielded_steps")]
+    pub safety_check_steps: usize,
     /// Rollouts that left the world rectangle.
     #[serde(default)]
     pub left_world: usize,
@@ -733,7 +733,7 @@ pub fn verify(
             ..Default::default()
         };
         let m = rollout(s, *p, None, c.as_mut(), &rc).metrics;
-        (m.violated, m.reached, m.vetoed_steps, m.left_world)
+        (m.violated, m.reached, m.safety_check_steps, m.left_world)
     });
     let violations = results.iter().filter(|r| r.0).count();
     VerifyRow {
@@ -744,7 +744,7 @@ pub fn verify(
         upper_bound: clopper_pearson_upper(violations, cfg.verify_k, cfg.beta),
         beta: cfg.beta,
         safety_check,
-        vetoed_steps: results.iter().map(|r| r.2).sum(),
+        safety_check_steps: results.iter().map(|r| r.2).sum(),
         left_world: results.iter().filter(|r| r.3).count(),
         kind: w.config.kind,
     }

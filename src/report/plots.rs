@@ -117,12 +117,12 @@ fn path(
                 .map(|t| Circle::new((t.p[0], t.p[1]), 2, RGBColor(200, 0, 160).filled())),
         )
         .map_err(e)?;
-    // Steps where the safety check vetoed the network's command, marked apart.
+    // Steps where the safety check replaced the network's command, marked apart.
     chart
         .draw_series(
             trace
                 .iter()
-                .filter(|t| t.mode == Mode::Vetoed)
+                .filter(|t| t.mode == Mode::SafetyCheck)
                 .map(|t| Circle::new((t.p[0], t.p[1]), 3, RGBColor(20, 170, 90).filled())),
         )
         .map_err(e)?;

@@ -280,9 +280,9 @@ pub fn tables(r: &Report) -> Tables {
                 .fold(f64::INFINITY, f64::min);
             let compute = mean_std(&x.iter().map(|r| r.metrics.compute_s).collect::<Vec<_>>());
             let hold = mean_std(&x.iter().map(|r| r.metrics.hold_s).collect::<Vec<_>>());
-            let vetoed = mean_std(
+            let checked = mean_std(
                 &x.iter()
-                    .map(|r| r.metrics.vetoed_steps as f64)
+                    .map(|r| r.metrics.safety_check_steps as f64)
                     .collect::<Vec<_>>(),
             );
             rows.push(vec![
@@ -298,7 +298,7 @@ pub fn tables(r: &Report) -> Tables {
                 format!("{minc:.3}"),
                 compute.map_or("–".into(), |(m, _)| format!("{m:.4}")),
                 hold.map_or("–".into(), |(m, _)| format!("{m:.3}")),
-                vetoed.map_or("–".into(), |(m, _)| format!("{m:.1}")),
+                checked.map_or("–".into(), |(m, _)| format!("{m:.1}")),
             ]);
         }
     }
@@ -318,7 +318,7 @@ pub fn tables(r: &Report) -> Tables {
             "min clearance m",
             "mean compute s",
             "mean hold s",
-            "mean vetoed steps",
+            "mean safety-check steps",
         ]
         .map(String::from)
         .to_vec(),
@@ -415,7 +415,7 @@ pub fn tables(r: &Report) -> Tables {
                         crate::pinn::ValueKind::Reach => "NeuroHJR-T".to_string(),
                     },
                     if v.safety_check {
-                        format!("on ({} steps vetoed)", v.vetoed_steps)
+                        format!("on ({} safety-check steps)", v.safety_check_steps)
                     } else {
                         "off (network alone)".to_string()
                     },

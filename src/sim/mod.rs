@@ -22,10 +22,10 @@ pub enum Mode {
     Straight,
     /// NeuroHJR network control (avoidance).
     Neural,
-    /// NeuroHJR's command vetoed by the one-step safety check against the sensed obstacles (the
-    /// check the grid policy also makes); the nearest safe direction was driven instead.
-    #[serde(alias = "shield")]
-    Vetoed,
+    /// NeuroHJR's command replaced by the one-step safety check against the sensed obstacles
+    /// (the check the grid policy also makes): the nearest safe direction was driven instead.
+    #[serde(rename = "safety_check", alias = "vetoed", alias = "shield")]
+    SafetyCheck,
     /// Grid HJR optimal control.
     Hjr,
     /// Holding still while a plan is computed (latency model).

@@ -85,10 +85,9 @@ pub struct Metrics {
     pub hold_s: f64,
     /// Number of replans.
     pub replans: usize,
-    /// Steps whose command the controller's own safety check replaced ([`Mode::Vetoed`]).
-    #[serde(default)]
-    #[serde(alias = "shielded_steps")]
-    pub vetoed_steps: usize,
+    /// Steps whose command the controller's own safety check replaced ([`Mode::SafetyCheck`]).
+    #[serde(default, alias = "vetoed_steps", alias = "shielded_steps")]
+    pub safety_check_steps: usize,
     /// Left the world rectangle [0, W] × [0, H] at some step (the run goes on; the networks are
     /// trained on the world only, and the grid solver knows nothing outside it).
     #[serde(default)]
@@ -100,11 +99,11 @@ pub struct Metrics {
 
 impl std::fmt::Display for Metrics {
     /// One line: `reached=… collided=… violated=… time=… s length=… m min_clearance=… m
-    /// compute=… s vetoed=… left_world=…`.
+    /// compute=… s safety_check_steps=… left_world=…`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "reached={} collided={} violated={} time={:.1} s length={:.2} m min_clearance={:.3} m compute={:.3} s vetoed={} left_world={}",
+            "reached={} collided={} violated={} time={:.1} s length={:.2} m min_clearance={:.3} m compute={:.3} s safety_check_steps={} left_world={}",
             self.reached,
             self.collided,
             self.violated,
@@ -112,7 +111,7 @@ impl std::fmt::Display for Metrics {
             self.path_length_m,
             self.min_clearance_m,
             self.compute_s,
-            self.vetoed_steps,
+            self.safety_check_steps,
             self.left_world
         )
     }
@@ -232,7 +231,7 @@ impl Rollout {
             compute_s: 0.0,
             hold_s: 0.0,
             replans: 0,
-            vetoed_steps: 0,
+            safety_check_steps: 0,
             left_world: !world.contains(p),
             reason: None,
         };
@@ -328,8 +327,8 @@ impl Rollout {
                 p: self.p,
             });
         }
-        if out.mode == Mode::Vetoed {
-            m.vetoed_steps += 1;
+        if out.mode == Mode::SafetyCheck {
+            m.safety_check_steps += 1;
         }
         // Computing a plan (or a network evaluation) stalls the vehicle under a latency model.
         if out.replanned || out.work > 0 {

@@ -194,7 +194,7 @@ fn train_value_and_simulate_with_a_model() {
     // disc (the sensor is exact here); without it the check never fires.
     assert_eq!(r["violated"], false, "{r}");
     let r = simulate(&[&"--no-safety-check"]);
-    assert_eq!(r["vetoed_steps"], 0, "{r}");
+    assert_eq!(r["safety_check_steps"], 0, "{r}");
     // A broken model file is refused with exit code 2.
     std::fs::write(&m, "{\"config\":1}").unwrap();
     let out = bin()

@@ -269,7 +269,7 @@ fn interactive_policy_reaches_the_three_builtins() {
         let modes = |mode| rec.trace.iter().any(|t| t.mode == mode);
         assert!(modes(Mode::Neural), "{name}: never switched");
         assert!(modes(Mode::Straight), "{name}");
-        assert!(safety_check || m.vetoed_steps == 0);
+        assert!(safety_check || m.safety_check_steps == 0);
     }
 }
 
@@ -290,9 +290,9 @@ fn safety_check_keeps_an_untrained_network_out_of_the_sensed_discs() {
     let m = &rec.metrics;
     println!("{m:?}");
     assert!(!m.violated && !m.collided, "{m:?}");
-    let vetoed = rec.trace.iter().filter(|t| t.mode == Mode::Vetoed).count();
-    assert!(vetoed > 0, "the check never fired: {m:?}");
-    assert_eq!(vetoed, m.vetoed_steps);
+    let replaced = rec.trace.iter().filter(|t| t.mode == Mode::SafetyCheck).count();
+    assert!(replaced > 0, "the check never fired: {m:?}");
+    assert_eq!(replaced, m.safety_check_steps);
 }
 
 #[test]

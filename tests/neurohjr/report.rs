@@ -193,7 +193,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     // the check never fires when off.
     assert_eq!(report.verification.len(), 2 * 3 * 2);
     for v in &report.verification {
-        assert!(v.safety_check || v.vetoed_steps == 0);
+        assert!(v.safety_check || v.safety_check_steps == 0);
         assert_eq!(v.k, 200);
         assert!(v.upper_bound >= v.violations as f64 / v.k as f64);
     }

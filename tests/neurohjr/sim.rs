@@ -221,3 +221,24 @@ fn a_large_world_replans_on_a_bounded_grid() {
     let bound = 50.0 * (MAX_REPLAN_NODES * MAX_REPLAN_NODES) as f64;
     assert!(per_replan <= bound, "{per_replan} node updates a replan");
 }
+
+#[test]
+fn records_written_under_the_old_safety_check_names_still_load() {
+    // One name now: the safety check, its mode `safety_check`, its count `safety_check_steps`.
+    let metrics = straight_run(&Scenario::default()).metrics;
+    let json = serde_json::to_value(&metrics).expect("metrics serialise");
+    assert_eq!(json["safety_check_steps"], 0, "{json}");
+    for old in ["vetoed_steps", "shielded_steps"] {
+        let mut obj = json.as_object().expect("an object").clone();
+        obj.remove("safety_check_steps");
+        obj.insert(old.into(), 7.into());
+        let m: Metrics = serde_json::from_value(obj.into()).expect("the old name loads");
+        assert_eq!(m.safety_check_steps, 7, "{old}");
+    }
+    let mode = serde_json::to_string(&Mode::SafetyCheck).expect("mode serialises");
+    assert_eq!(mode, "\"safety_check\"");
+    for name in ["\"safety_check\"", "\"vetoed\"", "\"shield\""] {
+        let m: Mode = serde_json::from_str(name).expect("the mode loads");
+        assert_eq!(m, Mode::SafetyCheck, "{name}");
+    }
+}

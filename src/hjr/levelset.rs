@@ -10,7 +10,18 @@ use crate::scenario::Scenario;
 /// Ghost cells on each side (WENO5 needs three).
 const GHOST: usize = 3;
 
-/// A padded field and the scratch buffers of the right-hand side.
+/// How a TVD-RK stage combines the step's start φ, the stage's input p and its rate L(p).
+#[derive(Clone, Copy)]
+enum Stage {
+    /// p + dt·L (the first stage of both schemes).
+    Euler,
+    /// a·φ + b·(p + dt·L) (RK2's second stage, RK3's second).
+    Blend(f64, f64),
+    /// φ/3 + 2/3·(p + dt·L) (RK3's third).
+    Third,
+}
+
+/// A padded field's geometry and the scheme's constants.
 struct Field {
     nx: usize,
     ny: usize,
@@ -21,9 +32,8 @@ struct Field {
     hy: f64,
     u_max: f64,
     flux: Flux,
-    /// Scratch: one-sided differences along x and y on the padded grid.
-    dx: Vec<f64>,
-    dy: Vec<f64>,
+    /// Time step, s.
+    dt: f64,
     /// Per padded node: updated with ENO2 — every node with `Spatial::Eno2`; with WENO5 the
     /// nodes inside an unsafe disc or a barrier. WENO5 there, against the obstacle clamp's
     /// kinks, is not monotone enough: on a wall of overlapping discs its overshoots let the
@@ -34,6 +44,8 @@ struct Field {
     /// built-ins' mean error against the 361-node sweep 0.05–0.07 → 0.07–0.11 s), so it is not
     /// done (docs/method.md).
     eno2: Vec<bool>,
+    /// The CPU has AVX: [`rate_run`] takes the AVX build of its loop.
+    wide: bool,
 }
 
 impl Field {
@@ -72,40 +84,23 @@ impl Field {
         debug_assert_eq!(p.len(), pw * ph);
     }
 
-    /// Right-hand side L(φ) = −Ĥ_LF(φ⁻, φ⁺) at the interior nodes of the padded field `p`
-    /// (ghosts already filled), written into `out` (padded layout, interior only). Rows are
-    /// independent, so natively they are split over the cores.
-    fn rate(&mut self, p: &[f64], out: &mut [f64]) {
+    /// One TVD-RK stage: at the interior nodes of the padded field `p` (ghosts already
+    /// filled), the right-hand side L(p) = −Ĥ(p⁻, p⁺), then `out` = `kind`'s combination of `phi`
+    /// (the step's start), `p` and dt·L, clamped from below by the obstacle term `obst`. Only
+    /// the interior of `out` is written (its ghosts are filled afterwards). Rows are independent,
+    /// so natively they are split over the cores, one parallel section a stage.
+    fn stage(&self, p: &[f64], phi: &[f64], obst: &[f64], kind: Stage, out: &mut [f64]) {
         let (pw, nx, ny) = (self.pw, self.nx, self.ny);
-        let (ihx, ihy) = (1.0 / self.hx, 1.0 / self.hy);
-        let (mut dx, mut dy) = (std::mem::take(&mut self.dx), std::mem::take(&mut self.dy));
-        // dx[k] = (φ_k − φ_{k−1})/hx, dy[k] = (φ_k − φ_{k−pw})/hy.
-        for_rows(&mut dx, pw, |j, row| {
-            let src = &p[j * pw..(j + 1) * pw];
-            row[0] = 0.0;
-            for i in 1..pw {
-                row[i] = (src[i] - src[i - 1]) * ihx;
-            }
-        });
-        for_rows(&mut dy, pw, |j, row| {
-            if j == 0 {
-                row.fill(0.0);
-                return;
-            }
-            let (above, here) = (&p[(j - 1) * pw..j * pw], &p[j * pw..(j + 1) * pw]);
-            for i in 0..pw {
-                row[i] = (here[i] - above[i]) * ihy;
-            }
-        });
-        let (u, flux) = (self.u_max, self.flux);
-        let (dx_r, dy_r, eno2) = (&dx, &dy, &self.eno2);
+        let ih = (1.0 / self.hx, 1.0 / self.hy);
+        let (u, flux, wide, dt, eno2) = (self.u_max, self.flux, self.wide, self.dt, &self.eno2);
         for_rows(out, pw, |jp, row| {
             if !(GHOST..GHOST + ny).contains(&jp) {
                 return;
             }
             let base = jp * pw;
-            // Runs of nodes of one scheme (ENO2 inside obstacles), one loop per scheme, so that
-            // each is branch-free over its run and vectorises.
+            // −Ĥ into the row's interior, over runs of nodes of one scheme (ENO2 inside
+            // obstacles), one loop per scheme, so that each is branch-free over its run and
+            // vectorises.
             let mut i = GHOST;
             while i < GHOST + nx {
                 let eno = eno2[base + i];
@@ -113,48 +108,152 @@ impl Field {
                 while end < GHOST + nx && eno2[base + end] == eno {
                     end += 1;
                 }
-                let run = (i, end);
-                match (eno, flux) {
-                    (false, Flux::LaxFriedrichs) => {
-                        rate_row::<true, true>(dx_r, dy_r, base, pw, run, u, row)
-                    }
-                    (false, Flux::Godunov) => {
-                        rate_row::<true, false>(dx_r, dy_r, base, pw, run, u, row)
-                    }
-                    (true, Flux::LaxFriedrichs) => {
-                        rate_row::<false, true>(dx_r, dy_r, base, pw, run, u, row)
-                    }
-                    (true, Flux::Godunov) => {
-                        rate_row::<false, false>(dx_r, dy_r, base, pw, run, u, row)
-                    }
-                }
+                rate_run(wide, !eno, flux, p, ih, base, pw, (i, end), u, row);
                 i = end;
             }
+            let k0 = base + GHOST;
+            let (phi, p, obst) = (&phi[k0..][..nx], &p[k0..][..nx], &obst[k0..][..nx]);
+            let row = &mut row[GHOST..][..nx];
+            for (n, v) in row.iter_mut().enumerate() {
+                let next = match kind {
+                    Stage::Euler => p[n] + dt * *v,
+                    Stage::Blend(a, b) => a * phi[n] + b * (p[n] + dt * *v),
+                    Stage::Third => phi[n] / 3.0 + 2.0 / 3.0 * (p[n] + dt * *v),
+                };
+                *v = if next < obst[n] { obst[n] } else { next };
+            }
         });
-        self.dx = dx;
-        self.dy = dy;
     }
 }
 
-/// −Ĥ at the padded columns `run` (a half-open range of interior nodes) of one padded row
-/// starting at `base` (WENO5 or ENO2, Lax-Friedrichs or Godunov), from the backward differences
-/// `dx`, `dy`.
-#[inline(always)]
+/// [`rate_row`] for one scheme and flux, through its AVX build where the CPU has AVX (x86-64:
+/// four f64 lanes instead of SSE2's two). The same operations in the same order either way (no
+/// fused multiply-add is enabled), so the answer is bit-for-bit the same.
 #[allow(clippy::too_many_arguments)]
-fn rate_row<const WENO: bool, const LF: bool>(
-    dx: &[f64],
-    dy: &[f64],
+fn rate_run(
+    wide: bool,
+    weno: bool,
+    flux: Flux,
+    p: &[f64],
+    ih: (f64, f64),
     base: usize,
     pw: usize,
     run: (usize, usize),
     u: f64,
     row: &mut [f64],
 ) {
-    let spatial = if WENO { Spatial::Weno5 } else { Spatial::Eno2 };
-    for (i, out) in row.iter_mut().enumerate().take(run.1).skip(run.0) {
-        let k = base + i;
-        let (xm, xp) = one_sided(spatial, dx, k, 1);
-        let (ym, yp) = one_sided(spatial, dy, k, pw);
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is true only where the CPU has AVX ([`avx_detected`]).
+        unsafe { rate_run_avx(weno, flux, p, ih, base, pw, run, u, row) };
+        return;
+    }
+    let _ = wide;
+    rate_run_plain(weno, flux, p, ih, base, pw, run, u, row);
+}
+
+/// Whether this CPU has AVX (always false off x86-64).
+fn avx_detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`rate_run_plain`] compiled for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(clippy::too_many_arguments)]
+fn rate_run_avx(
+    weno: bool,
+    flux: Flux,
+    p: &[f64],
+    ih: (f64, f64),
+    base: usize,
+    pw: usize,
+    run: (usize, usize),
+    u: f64,
+    row: &mut [f64],
+) {
+    rate_run_plain(weno, flux, p, ih, base, pw, run, u, row);
+}
+
+/// [`rate_row`] for one scheme and flux, for the target's baseline features.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rate_run_plain(
+    weno: bool,
+    flux: Flux,
+    p: &[f64],
+    ih: (f64, f64),
+    base: usize,
+    pw: usize,
+    run: (usize, usize),
+    u: f64,
+    row: &mut [f64],
+) {
+    match (weno, flux) {
+        (true, Flux::LaxFriedrichs) => rate_row::<true, true>(p, ih, base, pw, run, u, row),
+        (true, Flux::Godunov) => rate_row::<true, false>(p, ih, base, pw, run, u, row),
+        (false, Flux::LaxFriedrichs) => rate_row::<false, true>(p, ih, base, pw, run, u, row),
+        (false, Flux::Godunov) => rate_row::<false, false>(p, ih, base, pw, run, u, row),
+    }
+}
+
+/// −Ĥ at the padded columns `run` (a half-open range of interior nodes) of one padded row
+/// starting at `base` (WENO5 or ENO2, Lax-Friedrichs or Godunov), from the padded field `p` and
+/// the inverse spacings `ih`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rate_row<const WENO: bool, const LF: bool>(
+    p: &[f64],
+    (ihx, ihy): (f64, f64),
+    base: usize,
+    pw: usize,
+    run: (usize, usize),
+    u: f64,
+    row: &mut [f64],
+) {
+    // The stencil as windows of the field, one a stencil offset, each as long as the run: the
+    // loop below then reads them without bounds checks and vectorises. The backward
+    // differences d_m = (φ_{k+m} − φ_{k+m−1})/h, m = −2 … 3, come from neighbouring windows.
+    let (k0, n) = (base + run.0, run.1 - run.0);
+    let (x0, x1, x2, x3) = (
+        &p[k0 - 3..][..n],
+        &p[k0 - 2..][..n],
+        &p[k0 - 1..][..n],
+        &p[k0..][..n],
+    );
+    let (x4, x5, x6) = (&p[k0 + 1..][..n], &p[k0 + 2..][..n], &p[k0 + 3..][..n]);
+    let (y0, y1) = (&p[k0 - 3 * pw..][..n], &p[k0 - 2 * pw..][..n]);
+    let (y2, y3) = (&p[k0 - pw..][..n], &p[k0..][..n]);
+    let (y4, y5, y6) = (
+        &p[k0 + pw..][..n],
+        &p[k0 + 2 * pw..][..n],
+        &p[k0 + 3 * pw..][..n],
+    );
+    let out = &mut row[run.0..run.1];
+    for t in 0..n {
+        let (xm, xp) = one_sided::<WENO>([
+            (x1[t] - x0[t]) * ihx,
+            (x2[t] - x1[t]) * ihx,
+            (x3[t] - x2[t]) * ihx,
+            (x4[t] - x3[t]) * ihx,
+            (x5[t] - x4[t]) * ihx,
+            (x6[t] - x5[t]) * ihx,
+        ]);
+        let (ym, yp) = one_sided::<WENO>([
+            (y1[t] - y0[t]) * ihy,
+            (y2[t] - y1[t]) * ihy,
+            (y3[t] - y2[t]) * ihy,
+            (y4[t] - y3[t]) * ihy,
+            (y5[t] - y4[t]) * ihy,
+            (y6[t] - y5[t]) * ihy,
+        ]);
         let h = if LF {
             // Lax-Friedrichs: H(p̄) − α(p⁺ − p⁻)/2 with α = u_max on each axis.
             u * (0.5 * (xm + xp)).abs() + u * (0.5 * (ym + yp)).abs()
@@ -164,7 +263,7 @@ fn rate_row<const WENO: bool, const LF: bool>(
             // Godunov, exact per axis for the separable H = u(|p_x| + |p_y|).
             u * godunov_abs(xm, xp) + u * godunov_abs(ym, yp)
         };
-        *out = -h;
+        out[t] = -h;
     }
 }
 
@@ -219,30 +318,20 @@ fn weno5(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
     (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
 }
 
-/// Left (D⁻) and right (D⁺) derivative at padded index `k`, stride `s`, from the backward
-/// differences `d` (d[k] = (φ_k − φ_{k−s})/h).
+/// Left (D⁻) and right (D⁺) derivative at a node from the six backward differences around it,
+/// `d = [d₋₂, d₋₁, d₀, d₁, d₂, d₃]` (d_m = (φ_{k+m} − φ_{k+m−1})/h along the axis): WENO5 or,
+/// when not `WENO`, ENO2 (which reads d₋₁ … d₂ only).
 #[inline(always)]
-fn one_sided(spatial: Spatial, d: &[f64], k: usize, s: usize) -> (f64, f64) {
-    match spatial {
-        Spatial::Eno2 => {
-            let (dm1, d0, d1, d2) = (d[k - s], d[k], d[k + s], d[k + 2 * s]);
-            let minus = d0 + 0.5 * eno_pick(d0 - dm1, d1 - d0);
-            let plus = d1 - 0.5 * eno_pick(d1 - d0, d2 - d1);
-            (minus, plus)
-        }
-        Spatial::Weno5 => {
-            let (dm2, dm1, d0, d1, d2, d3) = (
-                d[k - 2 * s],
-                d[k - s],
-                d[k],
-                d[k + s],
-                d[k + 2 * s],
-                d[k + 3 * s],
-            );
-            let minus = weno5(dm2, dm1, d0, d1, d2);
-            let plus = weno5(d3, d2, d1, d0, dm1);
-            (minus, plus)
-        }
+fn one_sided<const WENO: bool>(d: [f64; 6]) -> (f64, f64) {
+    let [dm2, dm1, d0, d1, d2, d3] = d;
+    if WENO {
+        let minus = weno5(dm2, dm1, d0, d1, d2);
+        let plus = weno5(d3, d2, d1, d0, dm1);
+        (minus, plus)
+    } else {
+        let minus = d0 + 0.5 * eno_pick(d0 - dm1, d1 - d0);
+        let plus = d1 - 0.5 * eno_pick(d1 - d0, d2 - d1);
+        (minus, plus)
     }
 }
 
@@ -260,9 +349,9 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         hy: g.hy,
         u_max: settings.u_max,
         flux: settings.flux,
-        dx: vec![0.0; pw * ph],
-        dy: vec![0.0; pw * ph],
+        dt: settings.cfl / (settings.u_max / g.hx + settings.u_max / g.hy),
         eno2: vec![false; pw * ph],
+        wide: avx_detected(),
     };
     let rd = s.unsafe_radius();
     let barrier = 2.0 * g.hx.max(g.hy);
@@ -331,58 +420,38 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             *v = 0.0;
         }
     }
-    let dt = settings.cfl / (settings.u_max / g.hx + settings.u_max / g.hy);
+    let dt = f.dt;
     let patience = 3.0 * g.hx.max(g.hy) / settings.u_max;
-    let clamp = |p: &mut [f64]| {
-        for (v, o) in p.iter_mut().zip(&obst) {
-            if *v < *o {
-                *v = *o;
-            }
-        }
-    };
-    let mut rate = vec![0.0; pw * ph];
     let mut s1 = vec![0.0; pw * ph];
     let mut s2 = vec![0.0; pw * ph];
+    let mut s3 = vec![0.0; pw * ph];
     let mut tau = 0.0;
     let mut last_change = 0.0;
     let mut work = 0u64;
     let interior = (nx * ny) as u64;
     while tau < settings.max_time && tau - last_change <= patience {
         f.fill_ghosts(&mut phi);
-        f.rate(&phi, &mut rate);
-        for k in 0..pw * ph {
-            s1[k] = phi[k] + dt * rate[k];
-        }
-        clamp(&mut s1);
+        f.stage(&phi, &phi, &obst, Stage::Euler, &mut s1);
         f.fill_ghosts(&mut s1);
-        f.rate(&s1, &mut rate);
-        match settings.temporal {
+        let next = match settings.temporal {
             Temporal::Rk2 => {
-                for k in 0..pw * ph {
-                    s2[k] = 0.5 * phi[k] + 0.5 * (s1[k] + dt * rate[k]);
-                }
-                clamp(&mut s2);
+                f.stage(&s1, &phi, &obst, Stage::Blend(0.5, 0.5), &mut s2);
                 work += 2 * interior;
+                &s2
             }
             Temporal::Rk3 => {
-                for k in 0..pw * ph {
-                    s2[k] = 0.75 * phi[k] + 0.25 * (s1[k] + dt * rate[k]);
-                }
-                clamp(&mut s2);
+                f.stage(&s1, &phi, &obst, Stage::Blend(0.75, 0.25), &mut s2);
                 f.fill_ghosts(&mut s2);
-                f.rate(&s2, &mut rate);
-                for k in 0..pw * ph {
-                    s2[k] = phi[k] / 3.0 + 2.0 / 3.0 * (s2[k] + dt * rate[k]);
-                }
-                clamp(&mut s2);
+                f.stage(&s2, &phi, &obst, Stage::Third, &mut s3);
                 work += 3 * interior;
+                &s3
             }
-        }
+        };
         // Tube: the reach set never shrinks. Record first arrivals.
         for j in 0..ny {
             for i in 0..nx {
                 let k = f.pidx(i, j);
-                let new = s2[k].min(phi[k]);
+                let new = next[k].min(phi[k]);
                 let n = j * nx + i;
                 if t[n].is_infinite() && new <= 0.0 && obst[k] <= 0.0 {
                     let old = phi[k];
@@ -399,5 +468,38 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         grid: g,
         values: t,
         work,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_avx_build_of_the_rate_is_the_baseline_bit_for_bit() {
+        // Every scheme and flux, on a rough random field (kinks everywhere, as beside the
+        // obstacle clamp), over runs of every length up to past the vector width.
+        if !avx_detected() {
+            return;
+        }
+        let (pw, ph) = (40, 12);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let p: Vec<f64> = (0..pw * ph).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let base = 5 * pw;
+        for weno in [true, false] {
+            for flux in [Flux::LaxFriedrichs, Flux::Godunov] {
+                for end in GHOST + 1..pw - GHOST {
+                    let run = (GHOST, end);
+                    let (mut plain, mut wide) = (vec![0.0; pw], vec![0.0; pw]);
+                    let ih = (4.0, 1.0 / 0.3);
+                    rate_run(false, weno, flux, &p, ih, base, pw, run, 1.0, &mut plain);
+                    rate_run(true, weno, flux, &p, ih, base, pw, run, 1.0, &mut wide);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&plain), bits(&wide), "weno {weno} {flux:?} {run:?}");
+                    assert!(plain[run.0..run.1].iter().all(|v| v.is_finite()));
+                }
+            }
+        }
     }
 }

@@ -269,7 +269,11 @@ impl Controller for NeuroHjrController {
             };
             ControlOutput {
                 u,
-                mode: if replaced { Mode::SafetyCheck } else { Mode::Neural },
+                mode: if replaced {
+                    Mode::SafetyCheck
+                } else {
+                    Mode::Neural
+                },
                 replanned: false,
                 work: 1,
                 unreachable: false,
@@ -434,7 +438,11 @@ impl Controller for ReachController {
         };
         ControlOutput {
             u,
-            mode: if replaced { Mode::SafetyCheck } else { Mode::Neural },
+            mode: if replaced {
+                Mode::SafetyCheck
+            } else {
+                Mode::Neural
+            },
             replanned: false,
             work: 1,
             unreachable: false,

@@ -290,7 +290,11 @@ fn safety_check_keeps_an_untrained_network_out_of_the_sensed_discs() {
     let m = &rec.metrics;
     println!("{m:?}");
     assert!(!m.violated && !m.collided, "{m:?}");
-    let replaced = rec.trace.iter().filter(|t| t.mode == Mode::SafetyCheck).count();
+    let replaced = rec
+        .trace
+        .iter()
+        .filter(|t| t.mode == Mode::SafetyCheck)
+        .count();
     assert!(replaced > 0, "the check never fired: {m:?}");
     assert_eq!(replaced, m.safety_check_steps);
 }

@@ -19,7 +19,7 @@ const MAX_CHUNK: usize = 256;
 
 /// tanh within 8 ulp (4e-7; Eigen's rational approximation, clamped where f32 tanh is ±1); a
 /// plain function of `f32` operations that compilers vectorise, unlike libm's.
-#[inline]
+#[inline(always)]
 pub fn tanh_fast(x: f32) -> f32 {
     const CLAMP: f32 = 7.905_311;
     const A1: f32 = 4.893_524_6e-3;
@@ -344,8 +344,29 @@ impl FusedNet {
         out
     }
 
-    #[inline(always)]
+    /// One chunk's forward, through its AVX build where the CPU has AVX (eight f32 lanes in the
+    /// elementwise loops instead of SSE2's four; the products are `gemm`'s, which picks its own
+    /// kernels). The same operations in the same order either way (no fused multiply-add is
+    /// enabled), so the outputs are bit-for-bit the same.
     fn forward_chunk(&self, ch: &mut ChunkTape, pts: &[[f32; 2]], tangents: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (just detected).
+            unsafe { self.forward_chunk_avx(ch, pts, tangents) };
+            return;
+        }
+        self.forward_chunk_plain(ch, pts, tangents);
+    }
+
+    /// [`Self::forward_chunk_plain`] compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn forward_chunk_avx(&self, ch: &mut ChunkTape, pts: &[[f32; 2]], tangents: bool) {
+        self.forward_chunk_plain(ch, pts, tangents);
+    }
+
+    #[inline(always)]
+    fn forward_chunk_plain(&self, ch: &mut ChunkTape, pts: &[[f32; 2]], tangents: bool) {
         let c = pts.len();
         let r = if tangents { 3 * c } else { c };
         let [sx, sy] = self.scale;
@@ -359,11 +380,13 @@ impl FusedNet {
             if l == 0 {
                 // Two inputs: the product is two multiply-adds per output, no gemm needed.
                 let (w0, w1) = layer.w.split_at(d);
+                // All d long, so the loop below has no bounds checks and vectorises.
+                let (w0, w1, bias) = (&w0[..d], &w1[..d], &layer.b[..d]);
                 let (hs, ts) = y.split_at_mut(c * d);
                 for (h, xi) in hs.chunks_exact_mut(d).zip(ch.x.chunks_exact(2)) {
                     let (x0, x1) = (xi[0], xi[1]);
-                    for j in 0..d {
-                        h[j] = tanh_fast(layer.b[j] + x0 * w0[j] + x1 * w1[j]);
+                    for (j, hj) in h.iter_mut().enumerate() {
+                        *hj = tanh_fast(bias[j] + x0 * w0[j] + x1 * w1[j]);
                     }
                 }
                 if tangents {
@@ -447,8 +470,27 @@ impl FusedNet {
         }
     }
 
-    #[inline(always)]
+    /// One chunk's backward, through its AVX build where the CPU has AVX (as
+    /// [`Self::forward_chunk`]: bit-for-bit the same gradients either way).
     fn backward_chunk(&self, ch: &mut ChunkTape, tangents: bool, g: &OutputGrads) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (just detected).
+            unsafe { self.backward_chunk_avx(ch, tangents, g) };
+            return;
+        }
+        self.backward_chunk_plain(ch, tangents, g);
+    }
+
+    /// [`Self::backward_chunk_plain`] compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn backward_chunk_avx(&self, ch: &mut ChunkTape, tangents: bool, g: &OutputGrads) {
+        self.backward_chunk_plain(ch, tangents, g);
+    }
+
+    #[inline(always)]
+    fn backward_chunk_plain(&self, ch: &mut ChunkTape, tangents: bool, g: &OutputGrads) {
         let c = ch.len;
         let r = if tangents { 3 * c } else { c };
         let d = self.head.d_in;
@@ -574,5 +616,74 @@ impl FusedNet {
         ch.gy = gy;
         ch.g_prev = g_prev;
         ch.grads = Some(out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn the_avx_build_of_a_chunk_is_the_baseline_bit_for_bit() {
+        // A random 2 → 16 → 16 → heads network on 37 points (not a multiple of any vector
+        // width): outputs and weight gradients of both builds, compared bit for bit.
+        #[cfg(target_arch = "x86_64")]
+        {
+            if !std::is_x86_feature_detected!("avx") {
+                return;
+            }
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+            let mut layer = |d_in: usize, d_out: usize| Layer {
+                d_in,
+                d_out,
+                w: (0..d_in * d_out).map(|_| rng.random_range(-1.0..1.0)).collect(),
+                b: (0..d_out).map(|_| rng.random_range(-0.5..0.5)).collect(),
+            };
+            let hidden = [layer(2, 16), layer(16, 16)];
+            let (control, value) = (layer(16, 2), layer(16, 1));
+            let net = FusedNet::new(&hidden, &control, &value, [2.0 / 45.0, 2.0 / 45.0], 1.0);
+            let pts: Vec<[f32; 2]> = (0..37)
+                .map(|_| [rng.random_range(0.0..45.0), rng.random_range(0.0..45.0)])
+                .collect();
+            let n = pts.len();
+            let mut grad = |k: usize| (0..k * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let g = OutputGrads {
+                u: grad(2),
+                v: grad(1),
+                v_x: grad(1),
+                v_y: grad(1),
+            };
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for tangents in [true, false] {
+                let (mut plain, mut wide) = (ChunkTape::default(), ChunkTape::default());
+                for ch in [&mut plain, &mut wide] {
+                    ch.len = n;
+                }
+                net.forward_chunk_plain(&mut plain, &pts, tangents);
+                // SAFETY: the CPU has AVX (checked above).
+                unsafe { net.forward_chunk_avx(&mut wide, &pts, tangents) };
+                for (a, b) in [
+                    (&plain.out.u, &wide.out.u),
+                    (&plain.out.v, &wide.out.v),
+                    (&plain.out.v_x, &wide.out.v_x),
+                    (&plain.out.v_y, &wide.out.v_y),
+                ] {
+                    assert_eq!(bits(a), bits(b), "outputs, tangents {tangents}");
+                }
+                assert!(plain.out.v.iter().all(|v| v.is_finite()));
+                net.backward_chunk_plain(&mut plain, tangents, &g);
+                // SAFETY: as above.
+                unsafe { net.backward_chunk_avx(&mut wide, tangents, &g) };
+                let (a, b) = (plain.grads.expect("grads"), wide.grads.expect("grads"));
+                for ((wa, ba), (wb, bb)) in a.hidden.iter().zip(&b.hidden) {
+                    assert_eq!(bits(wa), bits(wb), "hidden dW, tangents {tangents}");
+                    assert_eq!(bits(ba), bits(bb), "hidden db, tangents {tangents}");
+                }
+                assert_eq!(bits(&a.control.0), bits(&b.control.0));
+                assert_eq!(bits(&a.value.0), bits(&b.value.0));
+                assert!(a.hidden[0].0.iter().any(|v| *v != 0.0));
+            }
+        }
     }
 }

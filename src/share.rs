@@ -49,71 +49,103 @@ fn default_count() -> usize {
 fn default_sensor() -> f64 {
     5.0
 }
+/// The app's default world, built-in scenario-1.
+fn default_scenario() -> Scenario {
+    Scenario::builtin("scenario-1").unwrap_or_default()
+}
 fn default_preset() -> Preset {
     Preset::Interactive
 }
-fn default_epochs() -> usize {
-    1500
-}
-fn default_lr() -> f64 {
-    3e-3
-}
-fn default_nc() -> usize {
-    8000
-}
-fn default_nb() -> usize {
-    5000
-}
-
 /// Everything a link reproduces: the world, the randomiser and training seed, and the settings
-/// a user can change. Every field is optional in JSON and takes the app's default when missing.
+/// a user can change. Every field is optional in JSON and takes the app's default when missing;
+/// a missing training setting (epochs, lr, N_c, N_b) takes the default of the state's preset, so
+/// `{"preset":"reach"}` opens with the reach preset's 15 000 steps and 4000 + 2000 points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "SharedStateJson")]
 pub struct SharedState {
     /// Format version, 1.
-    #[serde(default = "default_version")]
     pub version: u32,
-    /// The world (same schema as the CLI's scenario files).
-    #[serde(default)]
+    /// The world (same schema as the CLI's scenario files). Default: built-in scenario-1.
     pub scenario: Scenario,
     /// Seed of the obstacle randomiser and of training. Default 11 (built-in scenario-1).
-    #[serde(default = "default_seed")]
     pub seed: u64,
     /// Obstacle count for "randomise". Default 10.
-    #[serde(default = "default_count")]
     pub obstacle_count: usize,
     /// Sensor range ρ, metres. Default 5.
-    #[serde(default = "default_sensor")]
     pub sensor_range: f64,
     /// Training preset, `interactive`, `paper` or `reach`. Default `interactive`.
-    #[serde(default = "default_preset")]
     pub preset: Preset,
-    /// Training epochs. Default 1500 (the interactive preset).
-    #[serde(default = "default_epochs")]
+    /// Training epochs. Default: the preset's (1500 for `interactive`).
     pub epochs: usize,
-    /// Learning rate. Default 3e-3 (the interactive preset).
-    #[serde(default = "default_lr")]
+    /// Learning rate. Default: the preset's (3e-3 for `interactive`).
     pub lr: f64,
-    /// Free-space collocation points N_c. Default 8000.
-    #[serde(default = "default_nc")]
+    /// Free-space collocation points N_c. Default: the preset's (8000 for `interactive`).
     pub n_collocation: usize,
-    /// Boundary points N_b. Default 5000.
-    #[serde(default = "default_nb")]
+    /// Boundary points N_b. Default: the preset's (5000 for `interactive`).
     pub n_boundary: usize,
+}
+
+/// [`SharedState`] as read from JSON: the training settings stay unset when missing, so that
+/// they can take the preset's defaults.
+#[derive(Deserialize)]
+struct SharedStateJson {
+    #[serde(default = "default_version")]
+    version: u32,
+    #[serde(default = "default_scenario")]
+    scenario: Scenario,
+    #[serde(default = "default_seed")]
+    seed: u64,
+    #[serde(default = "default_count")]
+    obstacle_count: usize,
+    #[serde(default = "default_sensor")]
+    sensor_range: f64,
+    #[serde(default = "default_preset")]
+    preset: Preset,
+    epochs: Option<usize>,
+    lr: Option<f64>,
+    n_collocation: Option<usize>,
+    n_boundary: Option<usize>,
+}
+
+impl From<SharedStateJson> for SharedState {
+    fn from(j: SharedStateJson) -> Self {
+        let d = SharedState::for_preset(j.preset);
+        Self {
+            version: j.version,
+            scenario: j.scenario,
+            seed: j.seed,
+            obstacle_count: j.obstacle_count,
+            sensor_range: j.sensor_range,
+            preset: j.preset,
+            epochs: j.epochs.unwrap_or(d.epochs),
+            lr: j.lr.unwrap_or(d.lr),
+            n_collocation: j.n_collocation.unwrap_or(d.n_collocation),
+            n_boundary: j.n_boundary.unwrap_or(d.n_boundary),
+        }
+    }
 }
 
 impl Default for SharedState {
     fn default() -> Self {
+        Self::for_preset(default_preset())
+    }
+}
+
+impl SharedState {
+    /// The default state with `preset`'s training settings (epochs, lr, N_c, N_b).
+    pub fn for_preset(preset: Preset) -> Self {
+        let c = crate::pinn::TrainConfig::preset(preset);
         Self {
             version: 1,
-            scenario: Scenario::builtin("scenario-1").unwrap_or_default(),
+            scenario: default_scenario(),
             seed: default_seed(),
             obstacle_count: default_count(),
             sensor_range: default_sensor(),
-            preset: default_preset(),
-            epochs: default_epochs(),
-            lr: default_lr(),
-            n_collocation: default_nc(),
-            n_boundary: default_nb(),
+            preset,
+            epochs: c.epochs,
+            lr: c.lr,
+            n_collocation: c.sampling.n_collocation,
+            n_boundary: c.sampling.n_boundary,
         }
     }
 }

@@ -637,7 +637,9 @@ mod tests {
             let mut layer = |d_in: usize, d_out: usize| Layer {
                 d_in,
                 d_out,
-                w: (0..d_in * d_out).map(|_| rng.random_range(-1.0..1.0)).collect(),
+                w: (0..d_in * d_out)
+                    .map(|_| rng.random_range(-1.0..1.0))
+                    .collect(),
                 b: (0..d_out).map(|_| rng.random_range(-0.5..0.5)).collect(),
             };
             let hidden = [layer(2, 16), layer(16, 16)];

@@ -130,3 +130,37 @@ fn url_parameters_combine_query_and_fragment() {
     assert!(parse_url("?selftest=panic", "").selftest_panic);
     assert!(!parse_url("?selftest=1", "").selftest_panic);
 }
+
+#[test]
+fn missing_training_settings_take_the_preset_defaults() {
+    use neurohjr::pinn::{Preset, TrainConfig};
+    let decode = |json: &str| SharedState::decode(&base64url_encode(json.as_bytes()));
+    // An empty state is the default; a state naming only a preset trains with that preset.
+    assert_eq!(decode("{}").unwrap(), SharedState::default());
+    for p in Preset::ALL {
+        let st = decode(&format!(r#"{{"preset":"{}"}}"#, p.name())).unwrap();
+        let c = TrainConfig::preset(p);
+        assert_eq!(st.preset, p);
+        assert_eq!(
+            (st.epochs, st.lr, st.n_collocation, st.n_boundary),
+            (
+                c.epochs,
+                c.lr,
+                c.sampling.n_collocation,
+                c.sampling.n_boundary
+            ),
+            "{}",
+            p.name()
+        );
+        assert_eq!(st, SharedState::for_preset(p));
+    }
+    let reach = SharedState::for_preset(Preset::Reach);
+    assert_ne!(reach.epochs, SharedState::default().epochs);
+    // Settings that are given win over the preset's.
+    let st = decode(r#"{"preset":"reach","epochs":2000,"n_boundary":1000}"#).unwrap();
+    assert_eq!((st.epochs, st.n_boundary), (2000, 1000));
+    assert_eq!((st.lr, st.n_collocation), (reach.lr, reach.n_collocation));
+    // A bad value still names its field.
+    let err = decode(r#"{"preset":"reach","epochs":-1}"#).unwrap_err();
+    assert!(err.to_string().contains("epochs"), "{err}");
+}

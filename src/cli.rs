@@ -427,7 +427,6 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
     let pngs = neurohjr::report::plots::write_all(
         &out,
         &report.networks,
-        &report.reach_networks,
         &cfg.ablation_scenario,
         &cfg.ablation_radii,
         clip,

@@ -408,13 +408,22 @@ pub struct Report {
     /// NeuroHJR-T's accuracy per scenario.
     #[serde(default)]
     pub reach_accuracy: Vec<ReachAccuracyRow>,
-    /// The networks used, per built-in scenario (not written to the JSON report).
+    /// The networks used, one entry per built-in scenario (not written to the JSON report).
     #[serde(skip)]
-    pub networks: Vec<(String, Scenario, PinnWeights)>,
-    /// NeuroHJR-T's networks, in the order of `networks` (empty with `reach` off; not written
-    /// to the JSON report).
-    #[serde(skip)]
-    pub reach_networks: Vec<PinnWeights>,
+    pub networks: Vec<ScenarioNetworks>,
+}
+
+/// A built-in scenario of a reproduction and the networks it was run with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioNetworks {
+    /// The scenario's name (`scenario-1` …).
+    pub name: String,
+    /// The world.
+    pub scenario: Scenario,
+    /// NeuroHJR's network (the configured preset's kind).
+    pub neurohjr: PinnWeights,
+    /// NeuroHJR-T's network; `None` with `reach` off.
+    pub reach: Option<PinnWeights>,
 }
 
 /// A trained network for a scenario, from a cache or freshly trained: `(weights, seconds,
@@ -886,6 +895,16 @@ pub fn reproduce(
         }
     }
     progress("done", 1.0);
+    let mut reach_weights = reach_weights.into_iter();
+    let networks = weights
+        .into_iter()
+        .map(|(name, scenario, neurohjr)| ScenarioNetworks {
+            name,
+            scenario,
+            neurohjr,
+            reach: reach_weights.next(),
+        })
+        .collect();
     Ok(Report {
         config: cfg.clone(),
         measured_here,
@@ -894,7 +913,6 @@ pub fn reproduce(
         verification,
         training,
         reach_accuracy: reach_accuracy_rows,
-        networks: weights,
-        reach_networks: reach_weights,
+        networks,
     })
 }

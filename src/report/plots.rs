@@ -143,13 +143,12 @@ fn neuro(w: &PinnWeights) -> NeuroHjrController {
     NeuroHjrController::new(w.clone(), NeuroHjrSettings::default(), Default::default())
 }
 
-/// Writes `trajectories_<name>.png` (NeuroHJR, the grid HJR and, where `reach` has the
-/// scenario's NeuroHJR-T network, its route alone), `sensor_radius.png` (on the ablation
+/// Writes `trajectories_<name>.png` (NeuroHJR, the grid HJR and, where the scenario has a
+/// NeuroHJR-T network, its route alone), `sensor_radius.png` (on the ablation
 /// scenario) and `value_<name>.png`; returns the files written.
 pub fn write_all(
     dir: &Path,
-    nets: &[(String, Scenario, PinnWeights)],
-    reach: &[PinnWeights],
+    nets: &[super::ScenarioNetworks],
     ablation: &str,
     radii: &[f64],
     clip: f64,
@@ -157,12 +156,13 @@ pub fn write_all(
     font()?;
     let mut files = Vec::new();
     let e = |e: DrawingAreaErrorKind<_>| e.to_string();
-    for (k, (name, s, w)) in nets.iter().enumerate() {
+    for n in nets {
+        let (name, s, w) = (&n.name, &n.scenario, &n.neurohjr);
         let file = dir.join(format!("trajectories_{name}.png"));
         {
             let area = BitMapBackend::new(&file, (720, 720)).into_drawing_area();
             area.fill(&WHITE).map_err(e)?;
-            let title = if reach.get(k).is_some() {
+            let title = if n.reach.is_some() {
                 format!("{name}: NeuroHJR, conventional HJR, NeuroHJR-T")
             } else {
                 format!("{name}: NeuroHJR vs conventional HJR")
@@ -180,7 +180,7 @@ pub fn write_all(
                 "conventional HJR",
                 true,
             )?;
-            if let Some(wt) = reach.get(k) {
+            if let Some(wt) = &n.reach {
                 // NeuroHJR-T alone, built as every network controller is.
                 let mut c = crate::pinn::network_controller(
                     wt,
@@ -274,7 +274,8 @@ pub fn write_all(
         }
         files.push(file);
     }
-    if let Some((_, s, w)) = nets.iter().find(|(n, _, _)| n == ablation) {
+    if let Some(n) = nets.iter().find(|n| n.name == ablation) {
+        let (s, w) = (&n.scenario, &n.neurohjr);
         let file = dir.join("sensor_radius.png");
         {
             let area = BitMapBackend::new(&file, (720, 720)).into_drawing_area();

@@ -35,14 +35,9 @@ struct Field {
     /// Time step, s.
     dt: f64,
     /// Per padded node: updated with ENO2 — every node with `Spatial::Eno2`; with WENO5 the
-    /// nodes inside an unsafe disc or a barrier. WENO5 there, against the obstacle clamp's
-    /// kinks, is not monotone enough: on a wall of overlapping discs its overshoots let the
-    /// front creep through the wall (the `wall`
-    /// world at 181 nodes: reached up to 24 s early below it, mean |Δ| 3.35 s against the sweep;
-    /// 0.12 s with ENO2 inside; at 121 nodes 6.4 s → 0.42 s, a residual leak). ENO2 also within
-    /// one cell of the discs removes that too but costs accuracy beside every obstacle (the
-    /// built-ins' mean error against the 361-node sweep 0.05–0.07 → 0.07–0.11 s), so it is not
-    /// done (docs/method.md).
+    /// nodes inside an unsafe disc or a barrier, where WENO5 against the obstacle clamp's kinks
+    /// is not monotone enough and lets the front creep through a wall of overlapping discs
+    /// (measured, and the wider and narrower zones tried: docs/method.md, "The level set").
     eno2: Vec<bool>,
     /// The CPU has AVX: [`rate_run`] takes the AVX build of its loop.
     wide: bool,

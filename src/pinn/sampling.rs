@@ -100,7 +100,7 @@ pub fn sample(s: &Scenario, cfg: &SamplingConfig, seed: u64) -> Samples {
             let o = s.obstacles[k];
             [o[0] + r * a.cos(), o[1] + r * a.sin()]
         };
-        if !(0.0..=w).contains(&p[0]) || !(0.0..=h).contains(&p[1]) {
+        if !s.contains(p) {
             continue;
         }
         if cfg.outside_only && unsafe_distance(p, &s.obstacles, rd) < 0.0 {

@@ -103,7 +103,17 @@ impl Field {
                 while end < GHOST + nx && eno2[base + end] == eno {
                     end += 1;
                 }
-                rate_run(wide, !eno, flux, p, ih, base, pw, (i, end), u, row);
+                let r = Run {
+                    p,
+                    ih,
+                    base,
+                    pw,
+                    cols: (i, end),
+                    u,
+                    weno: !eno,
+                    flux,
+                };
+                rate_run(wide, r, row);
                 i = end;
             }
             let k0 = base + GHOST;
@@ -121,30 +131,37 @@ impl Field {
     }
 }
 
-/// [`rate_row`] for one scheme and flux, through its AVX build where the CPU has AVX (x86-64:
-/// four f64 lanes instead of SSE2's two). The same operations in the same order either way (no
-/// fused multiply-add is enabled), so the answer is bit-for-bit the same.
-#[allow(clippy::too_many_arguments)]
-fn rate_run(
-    wide: bool,
-    weno: bool,
-    flux: Flux,
-    p: &[f64],
+/// One run of nodes of one scheme in a padded row: what [`rate_row`] reads.
+#[derive(Clone, Copy)]
+struct Run<'a> {
+    /// The padded field (ghosts filled).
+    p: &'a [f64],
+    /// Inverse spacings 1/hx, 1/hy.
     ih: (f64, f64),
+    /// Padded index of the row's first column, and the padded width.
     base: usize,
     pw: usize,
-    run: (usize, usize),
+    /// Padded columns, half-open.
+    cols: (usize, usize),
+    /// u_max.
     u: f64,
-    row: &mut [f64],
-) {
+    /// WENO5 (else ENO2), and the numerical Hamiltonian.
+    weno: bool,
+    flux: Flux,
+}
+
+/// [`rate_row`] for the run's scheme and flux into `row`, through its AVX build where the CPU
+/// has AVX (x86-64: four f64 lanes instead of SSE2's two). The same operations in the same
+/// order either way (no fused multiply-add is enabled), so the answer is bit-for-bit the same.
+fn rate_run(wide: bool, r: Run<'_>, row: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if wide {
         // SAFETY: `wide` is true only where the CPU has AVX ([`avx_detected`]).
-        unsafe { rate_run_avx(weno, flux, p, ih, base, pw, run, u, row) };
+        unsafe { rate_run_avx(r, row) };
         return;
     }
     let _ = wide;
-    rate_run_plain(weno, flux, p, ih, base, pw, run, u, row);
+    rate_run_plain(r, row);
 }
 
 /// Whether this CPU has AVX (always false off x86-64).
@@ -162,57 +179,34 @@ fn avx_detected() -> bool {
 /// [`rate_run_plain`] compiled for AVX.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-#[allow(clippy::too_many_arguments)]
-fn rate_run_avx(
-    weno: bool,
-    flux: Flux,
-    p: &[f64],
-    ih: (f64, f64),
-    base: usize,
-    pw: usize,
-    run: (usize, usize),
-    u: f64,
-    row: &mut [f64],
-) {
-    rate_run_plain(weno, flux, p, ih, base, pw, run, u, row);
+fn rate_run_avx(r: Run<'_>, row: &mut [f64]) {
+    rate_run_plain(r, row);
 }
 
-/// [`rate_row`] for one scheme and flux, for the target's baseline features.
+/// [`rate_row`] for the run's scheme and flux, for the target's baseline features.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn rate_run_plain(
-    weno: bool,
-    flux: Flux,
-    p: &[f64],
-    ih: (f64, f64),
-    base: usize,
-    pw: usize,
-    run: (usize, usize),
-    u: f64,
-    row: &mut [f64],
-) {
-    match (weno, flux) {
-        (true, Flux::LaxFriedrichs) => rate_row::<true, true>(p, ih, base, pw, run, u, row),
-        (true, Flux::Godunov) => rate_row::<true, false>(p, ih, base, pw, run, u, row),
-        (false, Flux::LaxFriedrichs) => rate_row::<false, true>(p, ih, base, pw, run, u, row),
-        (false, Flux::Godunov) => rate_row::<false, false>(p, ih, base, pw, run, u, row),
+fn rate_run_plain(r: Run<'_>, row: &mut [f64]) {
+    match (r.weno, r.flux) {
+        (true, Flux::LaxFriedrichs) => rate_row::<true, true>(r, row),
+        (true, Flux::Godunov) => rate_row::<true, false>(r, row),
+        (false, Flux::LaxFriedrichs) => rate_row::<false, true>(r, row),
+        (false, Flux::Godunov) => rate_row::<false, false>(r, row),
     }
 }
 
-/// −Ĥ at the padded columns `run` (a half-open range of interior nodes) of one padded row
-/// starting at `base` (WENO5 or ENO2, Lax-Friedrichs or Godunov), from the padded field `p` and
-/// the inverse spacings `ih`.
+/// −Ĥ at the run's padded columns of its row (WENO5 or ENO2, Lax-Friedrichs or Godunov, by the
+/// const parameters), written into `row` at the same columns.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn rate_row<const WENO: bool, const LF: bool>(
-    p: &[f64],
-    (ihx, ihy): (f64, f64),
-    base: usize,
-    pw: usize,
-    run: (usize, usize),
-    u: f64,
-    row: &mut [f64],
-) {
+fn rate_row<const WENO: bool, const LF: bool>(r: Run<'_>, row: &mut [f64]) {
+    let Run {
+        p,
+        ih: (ihx, ihy),
+        base,
+        pw,
+        cols: run,
+        u,
+        ..
+    } = r;
     // The stencil as windows of the field, one a stencil offset, each as long as the run: the
     // loop below then reads them without bounds checks and vectorises. The backward
     // differences d_m = (φ_{k+m} − φ_{k+m−1})/h, m = −2 … 3, come from neighbouring windows.
@@ -488,8 +482,18 @@ mod tests {
                     let run = (GHOST, end);
                     let (mut plain, mut wide) = (vec![0.0; pw], vec![0.0; pw]);
                     let ih = (4.0, 1.0 / 0.3);
-                    rate_run(false, weno, flux, &p, ih, base, pw, run, 1.0, &mut plain);
-                    rate_run(true, weno, flux, &p, ih, base, pw, run, 1.0, &mut wide);
+                    let r = Run {
+                        p: &p,
+                        ih,
+                        base,
+                        pw,
+                        cols: run,
+                        u: 1.0,
+                        weno,
+                        flux,
+                    };
+                    rate_run(false, r, &mut plain);
+                    rate_run(true, r, &mut wide);
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&plain), bits(&wide), "weno {weno} {flux:?} {run:?}");
                     assert!(plain[run.0..run.1].iter().all(|v| v.is_finite()));

@@ -5,7 +5,7 @@
 //
 // Usage: node tests/browser/app.test.mjs [dist dir] [out dir]
 import { chromium } from 'playwright-core';
-import http from 'node:http';
+import { serveDist } from './serve.mjs';
 import fs from 'node:fs';
 import path from 'node:path';
 import zlib from 'node:zlib';
@@ -22,21 +22,8 @@ function fail(msg) {
   throw new Error(msg);
 }
 
-// A static server with the right MIME types (application/wasm matters).
-const types = { '.html': 'text/html', '.js': 'text/javascript', '.wasm': 'application/wasm',
-  '.json': 'application/json', '.svg': 'image/svg+xml', '.css': 'text/css' };
 const httpErrors = [];
-const server = http.createServer((req, res) => {
-  const url = new URL(req.url, 'http://127.0.0.1');
-  let p = path.join(dist, decodeURIComponent(url.pathname));
-  if (!p.startsWith(dist)) { res.writeHead(403); res.end(); return; }
-  if (fs.existsSync(p) && fs.statSync(p).isDirectory()) p = path.join(p, 'index.html');
-  if (!fs.existsSync(p)) { httpErrors.push(url.pathname); res.writeHead(404); res.end(); return; }
-  res.writeHead(200, { 'Content-Type': types[path.extname(p)] || 'application/octet-stream' });
-  fs.createReadStream(p).pipe(res);
-});
-await new Promise((r) => server.listen(0, '127.0.0.1', r));
-const base = `http://127.0.0.1:${server.address().port}`;
+const { base, server } = await serveDist(dist, (p) => httpErrors.push(p));
 
 // Decodes an 8-bit RGB(A) PNG (what Chromium writes) and says whether it shows something:
 // many colours and no single colour over 90 % of the pixels.

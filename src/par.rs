@@ -1,8 +1,10 @@
 //! Data parallelism for the numeric kernels: all cores natively (rayon), in order in wasm32.
 
-/// Runs `f` on every item: natively on all cores, each call with the CPU's widest vector
-/// instructions enabled (AVX2 / AVX-512 when present, through `pulp`), so that the elementwise
-/// loops inside vectorise beyond the SSE2 baseline; in wasm32 (no threads) one after another.
+/// Runs `f` on every item: natively on all cores (rayon), in wasm32 (no threads) one after
+/// another. Natively each call goes through `pulp`'s dispatch, which enables the CPU's widest
+/// vector unit only for what LLVM inlines into the dispatched function; the closures' own loops
+/// stay at the SSE2 baseline (`perf annotate`: no `ymm` in them), so the hot kernels carry their
+/// own AVX builds (`hjr::levelset`, `pinn::fused`).
 pub(crate) fn for_each_mut<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync + Send) {
     #[cfg(not(target_arch = "wasm32"))]
     {

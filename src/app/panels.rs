@@ -353,8 +353,13 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             plot::log_plot(ui, 170.0, &series);
             ui.label(
                 RichText::new(format!(
-                    "fit: mean (T_nn − Bellman target)²; targets refreshed every {} steps",
-                    c.reach.refresh
+                    "fit: mean (T_nn − Bellman target)²; targets refreshed every {} steps \
+                     (every {} during a live retrain of {} steps)",
+                    c.refresh_interval(),
+                    c.refresh_interval()
+                        .min(app.retrain_steps().div_ceil(crate::pinn::RETRAIN_REFRESHES))
+                        .max(1),
+                    app.retrain_steps()
                 ))
                 .weak()
                 .small(),

@@ -166,6 +166,16 @@ impl TrainConfig {
         }
     }
 
+    /// Steps between two refreshes of NeuroHJR-T's targets outside a retrain: `reach.refresh`,
+    /// or fewer when the epoch target would otherwise see less than [`MIN_REFRESHES`] of them
+    /// (at least 1). [`Trainer::refresh_interval`] is this, shortened during a retrain.
+    pub fn refresh_interval(&self) -> usize {
+        self.reach
+            .refresh
+            .min(self.epochs.div_ceil(MIN_REFRESHES))
+            .max(1)
+    }
+
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), PinnError> {
         self.model.validate()?;
@@ -520,11 +530,7 @@ impl Trainer {
     /// the goal's value one move further out, so a short training needs them closer together),
     /// or, during a retrain, fewer when the retrain would see less than [`RETRAIN_REFRESHES`].
     pub fn refresh_interval(&self) -> usize {
-        let main = self
-            .cfg
-            .reach
-            .refresh
-            .min(self.cfg.epochs.div_ceil(MIN_REFRESHES));
+        let main = self.cfg.refresh_interval();
         match self.retrain_now() {
             Some((_, n)) => main.min(n.div_ceil(RETRAIN_REFRESHES)),
             None => main,

@@ -663,10 +663,16 @@ fn a_short_reach_training_still_gets_its_target_refreshes() {
     cfg.epochs = 50;
     let mut t = Trainer::new(&s, cfg, None).unwrap();
     assert_eq!(t.refresh_interval(), 2);
+    assert_eq!(
+        cfg.refresh_interval(),
+        2,
+        "the config says what the trainer does"
+    );
     t.train(50, &mut |_| true);
     assert_eq!(t.refreshes, MIN_REFRESHES);
     let full = Trainer::new(&s, TrainConfig::preset(Preset::Reach), None).unwrap();
     assert_eq!(full.refresh_interval(), 600);
+    assert_eq!(TrainConfig::preset(Preset::Reach).refresh_interval(), 600);
 }
 
 #[test]

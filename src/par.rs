@@ -5,6 +5,18 @@
 /// vector unit only for what LLVM inlines into the dispatched function; the closures' own loops
 /// stay at the SSE2 baseline (`perf annotate`: no `ymm` in them), so the hot kernels carry their
 /// own AVX builds (`hjr::levelset`, `pinn::fused`).
+/// Whether this CPU has AVX, for the kernels' AVX builds (always false off x86-64).
+pub(crate) fn avx_detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 pub(crate) fn for_each_mut<T: Send>(items: &mut [T], f: impl Fn(&mut T) + Sync + Send) {
     #[cfg(not(target_arch = "wasm32"))]
     {

@@ -134,19 +134,32 @@ impl Default for SharedState {
 impl SharedState {
     /// The default state with `preset`'s training settings (epochs, lr, N_c, N_b).
     pub fn for_preset(preset: Preset) -> Self {
-        let c = crate::pinn::TrainConfig::preset(preset);
-        Self {
+        let mut s = Self {
             version: 1,
             scenario: default_scenario(),
             seed: default_seed(),
             obstacle_count: default_count(),
             sensor_range: default_sensor(),
             preset,
-            epochs: c.epochs,
-            lr: c.lr,
-            n_collocation: c.sampling.n_collocation,
-            n_boundary: c.sampling.n_boundary,
-        }
+            // Set just below, from the preset.
+            epochs: 0,
+            lr: 0.0,
+            n_collocation: 0,
+            n_boundary: 0,
+        };
+        s.set_preset(preset);
+        s
+    }
+
+    /// Switches to `preset` with its training settings (epochs, lr, N_c, N_b); the world, seeds
+    /// and sensor stay.
+    pub fn set_preset(&mut self, preset: Preset) {
+        let c = crate::pinn::TrainConfig::preset(preset);
+        self.preset = preset;
+        self.epochs = c.epochs;
+        self.lr = c.lr;
+        self.n_collocation = c.sampling.n_collocation;
+        self.n_boundary = c.sampling.n_boundary;
     }
 }
 

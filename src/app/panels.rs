@@ -242,12 +242,7 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             }
         });
     if preset != app.settings().preset {
-        let c = crate::pinn::TrainConfig::preset(preset);
-        app.settings_mut().preset = preset;
-        app.settings_mut().epochs = c.epochs;
-        app.settings_mut().lr = c.lr;
-        app.settings_mut().n_collocation = c.sampling.n_collocation;
-        app.settings_mut().n_boundary = c.sampling.n_boundary;
+        app.settings_mut().set_preset(preset);
         app.set_retrain_steps(preset.retrain_steps());
     }
     ui.horizontal(|ui| {
@@ -356,9 +351,7 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                     "fit: mean (T_nn − Bellman target)²; targets refreshed every {} steps \
                      (every {} during a live retrain of {} steps)",
                     c.refresh_interval(),
-                    c.refresh_interval()
-                        .min(app.retrain_steps().div_ceil(crate::pinn::RETRAIN_REFRESHES))
-                        .max(1),
+                    c.retrain_refresh_interval(app.retrain_steps()),
                     app.retrain_steps()
                 ))
                 .weak()

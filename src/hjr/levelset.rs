@@ -156,24 +156,12 @@ struct Run<'a> {
 fn rate_run(wide: bool, r: Run<'_>, row: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if wide {
-        // SAFETY: `wide` is true only where the CPU has AVX ([`avx_detected`]).
+        // SAFETY: `wide` is true only where the CPU has AVX ([`crate::par::avx_detected`]).
         unsafe { rate_run_avx(r, row) };
         return;
     }
     let _ = wide;
     rate_run_plain(r, row);
-}
-
-/// Whether this CPU has AVX (always false off x86-64).
-fn avx_detected() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
 }
 
 /// [`rate_run_plain`] compiled for AVX.
@@ -340,7 +328,7 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         flux: settings.flux,
         dt: settings.cfl / (settings.u_max / g.hx + settings.u_max / g.hy),
         eno2: vec![false; pw * ph],
-        wide: avx_detected(),
+        wide: crate::par::avx_detected(),
     };
     let rd = s.unsafe_radius();
     let barrier = 2.0 * g.hx.max(g.hy);
@@ -469,7 +457,7 @@ mod tests {
     fn the_avx_build_of_the_rate_is_the_baseline_bit_for_bit() {
         // Every scheme and flux, on a rough random field (kinks everywhere, as beside the
         // obstacle clamp), over runs of every length up to past the vector width.
-        if !avx_detected() {
+        if !crate::par::avx_detected() {
             return;
         }
         let (pw, ph) = (40, 12);

@@ -350,7 +350,7 @@ impl FusedNet {
     /// enabled), so the outputs are bit-for-bit the same.
     fn forward_chunk(&self, ch: &mut ChunkTape, pts: &[[f32; 2]], tangents: bool) {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx") {
+        if crate::par::avx_detected() {
             // SAFETY: the CPU has AVX (just detected).
             unsafe { self.forward_chunk_avx(ch, pts, tangents) };
             return;
@@ -474,7 +474,7 @@ impl FusedNet {
     /// [`Self::forward_chunk`]: bit-for-bit the same gradients either way).
     fn backward_chunk(&self, ch: &mut ChunkTape, tangents: bool, g: &OutputGrads) {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx") {
+        if crate::par::avx_detected() {
             // SAFETY: the CPU has AVX (just detected).
             unsafe { self.backward_chunk_avx(ch, tangents, g) };
             return;
@@ -630,7 +630,7 @@ mod tests {
         // width): outputs and weight gradients of both builds, compared bit for bit.
         #[cfg(target_arch = "x86_64")]
         {
-            if !std::is_x86_feature_detected!("avx") {
+            if !crate::par::avx_detected() {
                 return;
             }
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);

@@ -176,6 +176,14 @@ impl TrainConfig {
             .max(1)
     }
 
+    /// [`Self::refresh_interval`] during a live retrain of `steps` steps: shortened so that the
+    /// retrain sees at least [`RETRAIN_REFRESHES`] refreshes (at least 1).
+    pub fn retrain_refresh_interval(&self, steps: usize) -> usize {
+        self.refresh_interval()
+            .min(steps.div_ceil(RETRAIN_REFRESHES))
+            .max(1)
+    }
+
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), PinnError> {
         self.model.validate()?;
@@ -530,12 +538,10 @@ impl Trainer {
     /// the goal's value one move further out, so a short training needs them closer together),
     /// or, during a retrain, fewer when the retrain would see less than [`RETRAIN_REFRESHES`].
     pub fn refresh_interval(&self) -> usize {
-        let main = self.cfg.refresh_interval();
         match self.retrain_now() {
-            Some((_, n)) => main.min(n.div_ceil(RETRAIN_REFRESHES)),
-            None => main,
+            Some((_, n)) => self.cfg.retrain_refresh_interval(n),
+            None => self.cfg.refresh_interval(),
         }
-        .max(1)
     }
 
     /// Starts a retrain of `steps` steps from the current weights (after an edit, with

@@ -156,6 +156,14 @@ fn missing_training_settings_take_the_preset_defaults() {
     }
     let reach = SharedState::for_preset(Preset::Reach);
     assert_ne!(reach.epochs, SharedState::default().epochs);
+    // Switching a state's preset takes the preset's training settings and keeps the rest.
+    let mut st = decode(r#"{"seed":5,"sensor_range":7,"epochs":99}"#).unwrap();
+    st.set_preset(Preset::Reach);
+    assert_eq!((st.epochs, st.lr), (reach.epochs, reach.lr));
+    assert_eq!(
+        (st.seed, st.sensor_range, st.preset),
+        (5, 7.0, Preset::Reach)
+    );
     // Settings that are given win over the preset's.
     let st = decode(r#"{"preset":"reach","epochs":2000,"n_boundary":1000}"#).unwrap();
     assert_eq!((st.epochs, st.n_boundary), (2000, 1000));

@@ -3,7 +3,7 @@
 //!
 //! The world is a built-in (`scenario-1` …) or a hard world (`wall`, `u-trap`, `dense-30`,
 //! `goal-cluster`) or `random-<seed>` (10 discs in the built-ins' corridor) or a scenario file `NAME.json`. Environment overrides for experiments: `EPOCHS`, `LR`, `LREND` (0: constant),
-//! `REFRESH`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `SEED`, `LOOK` (lookahead s), `DIP` (dip
+//! `REFRESH`, `CHAIN`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `SEED`, `LOOK` (lookahead s), `DIP` (dip
 //! tolerance s); `SAVE=FILE` writes the weights, `LOAD=FILE` skips training; `MAP=1` prints the
 //! mean signed error T_nn − T_sweep over 5 m blocks (top row: the top of the world); `STALL=1`
 //! prints the route from the start (every 2 s) and T_nn / T_sweep on a 0.5 m lattice round
@@ -50,6 +50,9 @@ fn main() -> Result<(), String> {
     }
     if let Some(v) = env("FLOOR") {
         cfg.reach.floor = v;
+    }
+    if let Some(v) = env("CHAIN") {
+        cfg.reach.chain = v as usize;
     }
     if let Some(v) = env("MARGIN") {
         cfg.reach.margin = v;

@@ -9,7 +9,8 @@
 //! `RULE=old` (no `Trainer::begin_retrain`: the schedule's end, refreshes as in training), `LR`
 //! (a constant rate for the retrain), `CONTINUE=1` (without `LOAD`: the first budget continues
 //! the training's own trainer and Adam state, as the worker does; later budgets start anew from
-//! the weights).
+//! the weights), `SAVE_EDIT=PREFIX` (writes the edited world to `PREFIX.json` and each budget's
+//! retrained weights to `PREFIX-<budget>.json`, for `reach_probe`'s `LOAD=` and `STALL=1`).
 
 use neurohjr::Scenario;
 use neurohjr::pinn::{
@@ -71,6 +72,10 @@ fn main() -> Result<(), String> {
     }
     e.validate().map_err(|e| e.to_string())?;
     println!("edit: obstacle {k} {o:?} -> {:?}", e.obstacles[k]);
+    let save_edit = std::env::var("SAVE_EDIT").ok();
+    if let Some(prefix) = &save_edit {
+        std::fs::write(format!("{prefix}.json"), e.to_json()).map_err(|e| e.to_string())?;
+    }
     let budgets = list("BUDGETS").unwrap_or_else(|| vec![0, 300]);
     let intervals = list("INTERVALS").unwrap_or_else(|| vec![0]);
     for &budget in &budgets {
@@ -94,7 +99,12 @@ fn main() -> Result<(), String> {
                     t.set_scenario(&e);
                     t
                 }
-                _ => Trainer::new(&e, c, Some(&w)).map_err(|e| e.to_string())?,
+                _ => {
+                    // A trainer on the world before the edit, told of the edit as the worker is.
+                    let mut t = Trainer::new(&s, c, Some(&w)).map_err(|e| e.to_string())?;
+                    t.set_scenario(&e);
+                    t
+                }
             };
             if std::env::var("RULE").is_ok_and(|v| v == "old") {
                 t.step(budget);
@@ -105,6 +115,10 @@ fn main() -> Result<(), String> {
             let refreshes = t.refreshes;
             let nw = t.weights().map_err(|e| e.to_string())?;
             let train_s = clock.elapsed().as_secs_f64();
+            if let Some(prefix) = &save_edit {
+                std::fs::write(format!("{prefix}-{budget}.json"), nw.to_json())
+                    .map_err(|e| e.to_string())?;
+            }
             let acc = neurohjr::report::reach_accuracy(&name, &e, &nw, 181);
             let st = ReachControllerSettings {
                 safety_check: false,

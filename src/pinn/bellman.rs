@@ -257,43 +257,85 @@ fn frozen_times(
 /// The Bellman targets of the learned part at `points`: min over the candidate moves of
 /// [cost + T_frozen(end)] less the barrier at the point, never below T₀ (the obstacle-free
 /// time, a lower bound of the truth).
-pub fn targets(g: &Geometry, points: &[[f32; 2]], raw: Option<&RawEval<'_>>) -> Vec<f32> {
+///
+/// With `chain` > 1 the target follows the frozen network's choice for up to `chain` moves and
+/// adds their exact costs before it takes T_frozen at the last end (an n-step target): the
+/// min over noisy estimates, which biases a one-move target low by about the fit's noise and
+/// compounds with the number of moves to the goal, is then taken once every `chain` moves.
+/// A chain stops early at a move that reaches the goal (exact). The first refresh (no network:
+/// the cap everywhere) uses one move.
+pub fn targets(
+    g: &Geometry,
+    points: &[[f32; 2]],
+    raw: Option<&RawEval<'_>>,
+    chain: usize,
+) -> Vec<f32> {
     let dirs = move_directions();
-    let mut per_point: Vec<Vec<(f64, Option<Point>)>> = Vec::with_capacity(points.len());
-    let mut ends: Vec<[f32; 2]> = Vec::new();
+    let barrier = g.barrier();
+    let chain = if raw.is_some() { chain.max(1) } else { 1 };
+    // Each point's chain: where it stands, what its moves so far cost, and its target once done.
+    let mut pos: Vec<Point> = points
+        .iter()
+        .map(|p| [f64::from(p[0]), f64::from(p[1])])
+        .collect();
+    let mut spent = vec![0.0_f64; points.len()];
+    let mut result = vec![f64::INFINITY; points.len()];
+    let mut active: Vec<usize> = (0..points.len()).collect();
     let mut buf = Vec::new();
-    for p in points {
-        let x = [f64::from(p[0]), f64::from(p[1])];
-        candidates(g, x, &dirs, &mut buf);
-        for (_, e) in &buf {
-            if let Some(e) = e {
-                ends.push([e[0] as f32, e[1] as f32]);
+    for link in 0..chain {
+        if active.is_empty() {
+            break;
+        }
+        let mut per_point: Vec<Vec<(f64, Option<Point>)>> = Vec::with_capacity(active.len());
+        let mut ends: Vec<[f32; 2]> = Vec::new();
+        for &i in &active {
+            candidates(g, pos[i], &dirs, &mut buf);
+            for (_, e) in &buf {
+                if let Some(e) = e {
+                    ends.push([e[0] as f32, e[1] as f32]);
+                }
+            }
+            per_point.push(buf.clone());
+        }
+        let t_end = frozen_times(g, &barrier, &ends, raw);
+        let mut k = 0;
+        let mut next = Vec::with_capacity(active.len());
+        for (&i, cands) in active.iter().zip(&per_point) {
+            // The best move: its value, its cost and its end (`None`: at the goal).
+            let mut best = (f64::INFINITY, 0.0, None);
+            for (c, e) in cands {
+                let v = match e {
+                    Some(_) => {
+                        let t = c + t_end[k];
+                        k += 1;
+                        t
+                    }
+                    None => *c,
+                };
+                if v < best.0 {
+                    best = (v, *c, *e);
+                }
+            }
+            match best.2 {
+                Some(end) if link + 1 < chain && best.0.is_finite() => {
+                    spent[i] += best.1;
+                    pos[i] = end;
+                    next.push(i);
+                }
+                _ => result[i] = spent[i] + best.0,
             }
         }
-        per_point.push(buf.clone());
+        active = next;
     }
-    let barrier = g.barrier();
-    let t_end = frozen_times(g, &barrier, &ends, raw);
-    let mut k = 0;
-    let mut out = Vec::with_capacity(points.len());
-    for (p, cands) in points.iter().zip(&per_point) {
-        let x = [f64::from(p[0]), f64::from(p[1])];
-        let t0 = chebyshev_time_to_disc(x, g.goal, g.goal_radius, g.u_max);
-        let mut best = f64::INFINITY;
-        for (c, e) in cands {
-            let v = match e {
-                Some(_) => {
-                    let t = c + t_end[k];
-                    k += 1;
-                    t
-                }
-                None => *c,
-            };
-            best = best.min(v);
-        }
-        out.push((best - barrier.value(x)).max(t0) as f32);
-    }
-    out
+    points
+        .iter()
+        .zip(result)
+        .map(|(p, best)| {
+            let x = [f64::from(p[0]), f64::from(p[1])];
+            let t0 = chebyshev_time_to_disc(x, g.goal, g.goal_radius, g.u_max);
+            (best - barrier.value(x)).max(t0) as f32
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -318,7 +360,7 @@ mod tests {
         // move at the centre, which may be a little longer off the axes and diagonals).
         let g = geometry(vec![]);
         let pts: Vec<[f32; 2]> = vec![[1.0, 1.0], [10.0, 30.0], [44.0, 2.0], [39.0, 40.0]];
-        let t = targets(&g, &pts, None);
+        let t = targets(&g, &pts, None, 1);
         for (p, t) in pts.iter().zip(t) {
             let t0 = chebyshev_time_to_disc([f64::from(p[0]), f64::from(p[1])], g.goal, 0.5, 1.0);
             assert!((f64::from(t) - t0).abs() < 1e-4, "{p:?}: {t} vs {t0}");

@@ -22,10 +22,10 @@ pub use reach::{
     ReachBatch, ReachSettings, ValueKind, reach_loss, reach_loss_of, t0_with_grad, time_from_raw,
     time_grad_from_raw,
 };
-pub use sampling::{Samples, SamplingConfig, normal, sample};
+pub use sampling::{Samples, SamplingConfig, normal, sample, sample_after_edit};
 pub use train::{
     MAX_EPOCHS, MAX_NAN_STREAK, MIN_REFRESHES, Preset, RETRAIN_LR_FRACTION, RETRAIN_REFRESHES,
-    StepReport, TrainConfig, Trainer,
+    StepReport, TrainConfig, Trainer, VACATED_POINTS, VACATED_POINTS_TOTAL,
 };
 pub use weights::{Layer, PinnWeights};
 

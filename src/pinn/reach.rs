@@ -55,6 +55,12 @@ pub struct ReachSettings {
     pub floor: f64,
     /// The slow region is the unsafe discs grown by this margin, m. Default 0.2.
     pub margin: f64,
+    /// Moves a target follows the frozen network's choice for before it takes the frozen T
+    /// (an n-step Bellman target, [`super::bellman::targets`]): the min over noisy estimates
+    /// is taken once per `chain` moves instead of at every move. Default 3; a settings file
+    /// without it (written before it existed) means 1, what that training used.
+    #[serde(default = "one_move")]
+    pub chain: usize,
 }
 
 impl Default for ReachSettings {
@@ -63,8 +69,14 @@ impl Default for ReachSettings {
             refresh: 600,
             floor: 0.05,
             margin: 0.2,
+            chain: 3,
         }
     }
+}
+
+/// The chain length of settings written before chains existed.
+fn one_move() -> usize {
+    1
 }
 
 impl ReachSettings {
@@ -76,6 +88,7 @@ impl ReachSettings {
             && self.margin.is_finite()
             && self.margin >= 0.0
             && self.margin <= 10.0
+            && (1..=64).contains(&self.chain)
     }
 }
 

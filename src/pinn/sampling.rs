@@ -109,6 +109,48 @@ pub fn sample(s: &Scenario, cfg: &SamplingConfig, seed: u64) -> Samples {
         pts.push(p);
         made += 1;
     }
+    labelled(pts, s, cfg)
+}
+
+/// [`sample`], plus `per_disc` points uniform within R_d + 1 m of each of `vacated` (where
+/// obstacles stood before an edit) that lie in `s`'s safe set: a retrain after a drag sees the
+/// ground the old network still holds a disc on as densely as the new discs' edges.
+pub fn sample_after_edit(
+    s: &Scenario,
+    cfg: &SamplingConfig,
+    seed: u64,
+    vacated: &[Point],
+    per_disc: usize,
+) -> Samples {
+    let mut out = sample(s, cfg, seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_ed17);
+    let rd = s.unsafe_radius();
+    let reach = rd + 1.0;
+    let mut extra = Vec::new();
+    for c in vacated {
+        let (mut made, mut tries) = (0, 0);
+        while made < per_disc && tries < 100 * (per_disc + 1) {
+            tries += 1;
+            let a = rng.random::<f64>() * std::f64::consts::TAU;
+            let r = reach * rng.random::<f64>().sqrt();
+            let p = [c[0] + r * a.cos(), c[1] + r * a.sin()];
+            if s.contains(p) && unsafe_distance(p, &s.obstacles, rd) >= 0.0 {
+                extra.push(p);
+                made += 1;
+            }
+        }
+    }
+    let more = labelled(extra, s, cfg);
+    out.points.extend(more.points);
+    out.v_true.extend(more.v_true);
+    out.r_goal.extend(more.r_goal);
+    out.nearest.extend(more.nearest);
+    out.t0.extend(more.t0);
+    out
+}
+
+/// The samples' targets at `pts`.
+fn labelled(pts: Vec<Point>, s: &Scenario, cfg: &SamplingConfig) -> Samples {
     let mut out = Samples::default();
     for p in pts {
         out.points.push([p[0] as f32, p[1] as f32]);

@@ -8,7 +8,7 @@ use super::model::PinnModel;
 use super::reach::{ReachBatch, ReachSettings, ValueKind, reach_loss_of};
 use super::sampling::{Samples, SamplingConfig, sample};
 use super::{ModelConfig, PinnError, PinnWeights};
-use crate::scenario::Scenario;
+use crate::scenario::{Point, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Int, Tensor, TensorData};
@@ -214,7 +214,7 @@ impl TrainConfig {
         if !self.reach.is_valid() {
             return bad(
                 "reach",
-                "refresh in 1..=100000, floor in (0, 1], margin in [0, 10] m",
+                "refresh in 1..=100000, floor in (0, 1], margin in [0, 10] m, chain in 1..=64",
             );
         }
         if !(self.dt > 0.0 && self.dt.is_finite()) {
@@ -259,6 +259,14 @@ pub const MAX_NAN_STREAK: usize = 20;
 /// The fewest Bellman target refreshes a NeuroHJR-T training of `epochs` steps gets (see
 /// [`Trainer::refresh_interval`]): the preset's 15 000 steps at one refresh every 600.
 pub const MIN_REFRESHES: usize = 25;
+
+/// Points a NeuroHJR-T retrain adds round each disc an edit moved away or deleted
+/// ([`super::sampling::sample_after_edit`]): where the old network still holds that disc's
+/// barrier. 800 cleared the wall edits that stalled with none (docs/method.md).
+pub const VACATED_POINTS: usize = 800;
+
+/// At most this many such points in all (a randomised world vacates every disc).
+pub const VACATED_POINTS_TOTAL: usize = 2400;
 
 /// The fewest Bellman target refreshes a retrain after an edit gets (see
 /// [`Trainer::begin_retrain`]): the old network's time is too low where an obstacle now stands,
@@ -490,7 +498,26 @@ impl Trainer {
     /// Moves to a new scenario, keeping the weights (warm start) and Adam's state: points and
     /// targets are sampled anew.
     pub fn set_scenario(&mut self, s: &Scenario) {
-        let samples = sample(s, &self.cfg.sampling, self.cfg.seed.wrapping_add(1));
+        // NeuroHJR-T's old network still holds the barrier of every disc that moved away, so
+        // its retrain also samples the ground they vacated.
+        let vacated: Vec<Point> = match self.cfg.model.kind {
+            ValueKind::Reach => self
+                .geometry
+                .obstacles
+                .iter()
+                .filter(|o| !s.obstacles.contains(o))
+                .copied()
+                .collect(),
+            ValueKind::Safety => Vec::new(),
+        };
+        let per_disc = VACATED_POINTS.min(VACATED_POINTS_TOTAL / vacated.len().max(1));
+        let samples = super::sampling::sample_after_edit(
+            s,
+            &self.cfg.sampling,
+            self.cfg.seed.wrapping_add(1),
+            &vacated,
+            per_disc,
+        );
         self.data = Batch::from_samples(&samples, self.cfg.model.u_max, &self.device);
         self.points_host = samples.points.clone();
         self.geometry = Geometry::new(s, &self.cfg.reach, self.cfg.model.u_max);
@@ -577,7 +604,8 @@ impl Trainer {
         } else {
             Some(&eval)
         };
-        let t = super::bellman::targets(&self.geometry, &self.points_host, raw);
+        let t =
+            super::bellman::targets(&self.geometry, &self.points_host, raw, self.cfg.reach.chain);
         let n = t.len();
         self.data.reach.target = Tensor::<2>::from_data(TensorData::new(t, [n, 1]), &self.device);
         self.refreshed_at = Some(self.epoch);

@@ -553,6 +553,16 @@ fn reach_settings_are_validated() {
     let mut c = TrainConfig::preset(Preset::Reach);
     c.reach.margin = f64::NAN;
     assert!(c.validate().is_err());
+    for chain in [0, 65] {
+        let mut c = TrainConfig::preset(Preset::Reach);
+        c.reach.chain = chain;
+        assert!(c.validate().is_err(), "chain {chain}");
+    }
+    // Settings written before chains existed were trained with one move a target.
+    let old: ReachSettings =
+        serde_json::from_str(r#"{"refresh":600,"floor":0.05,"margin":0.2}"#).unwrap();
+    assert_eq!(old.chain, 1);
+    assert_eq!(ReachSettings::default().chain, 3);
     let mut c = TrainConfig::preset(Preset::Reach);
     c.lr_end = Some(1.0);
     assert!(c.validate().is_err());
@@ -565,14 +575,13 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
     // NeuroHJR-T with the `reach` preset on the three built-ins and the four hard worlds (a wall
     // with one 2 m passage, a U-trap facing the start, 30 dense discs, a goal inside an arc of
     // discs). For each, the network alone (no safety check) reaches the goal with no collision
-    // and no unsafe-disc violation within 1.10 × the sweep solver's T(start) (measured 1.004 to
-    // 1.050, docs/results.md), and its median |T_nn − T_sweep| on nodes 0.5 m clear of the discs
-    // is ≤ 0.5 s (measured 0.03 to 0.29 s) — except goal-cluster, where the fitted value
-    // iteration's min-bias leaves T_nn ≈ 2 s low behind the arc: ≤ 1.0 s there (measured
-    // 0.77 s; the issue's 0.5 s is not met on that world, said in docs/results.md). The
-    // trainings are seeded and deterministic; the bounds leave the margins above. Scenario-1 is
+    // and no unsafe-disc violation within 1.10 × the sweep solver's T(start) (measured 1.006 to
+    // 1.018, docs/results.md), and its median |T_nn − T_sweep| on nodes 0.5 m clear of the discs
+    // is ≤ 0.5 s, the issue's bound (measured 0.05 to 0.32 s with chained targets; goal-cluster
+    // 0.26 s, 0.77 s before them). The trainings are seeded and deterministic; the bounds leave
+    // the margins above. Scenario-1 is
     // also edited (an obstacle onto its route) and retrained as the app does after a drag, and
-    // held to the same criteria on the edited world (measured 1.012 ×, median 0.03 s).
+    // held to the same criteria on the edited world (measured 1.008 ×, median 0.05 s).
     use neurohjr::report::reach_accuracy;
     use neurohjr::sim::{RolloutConfig, rollout};
     let names = [
@@ -638,7 +647,6 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
             m.time_s / acc.t_start_grid,
             m.violated
         );
-        let median_bound = if name == "goal-cluster" { 1.0 } else { 0.5 };
         let safe_and_fast =
             m.reached && !m.collided && !m.violated && m.time_s <= 1.10 * acc.t_start_grid;
         if !safe_and_fast {
@@ -647,7 +655,7 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
                 acc.t_start_grid
             ));
         }
-        if acc.median_error_s > median_bound {
+        if acc.median_error_s > 0.5 {
             failures.push(format!("{name}: accuracy {acc:?}"));
         }
     }
@@ -830,4 +838,159 @@ fn fused_pass_matches_burns_autodiff() {
             );
         }
     }
+}
+
+/// A frozen network's raw output for a wanted time: the inverse of T = T₀·(1 + softplus(v)) + B.
+fn raw_for_time(t0: f64, barrier: f64, want: f64) -> f32 {
+    let r = ((want - barrier) / t0 - 1.0).max(1e-12);
+    // softplus⁻¹(r) = ln(eʳ − 1), written to stay finite for small r.
+    (r + (-(-r).exp()).ln_1p()) as f32
+}
+
+#[test]
+fn a_chained_bellman_target_is_t0_in_free_space_and_compounds_a_noisy_min_less() {
+    // Fitted value iteration takes, at every point, the min over candidate moves of [cost +
+    // T_frozen(end)]. Where T_frozen is noisy the min picks the lowest noise, so each refresh
+    // sets T below the truth by about the noise, and the next refresh builds on that: the bias
+    // compounds with the number of moves to the goal. A chained (n-step) target follows the
+    // choice for `chain` moves at their exact costs and takes the min over noisy ends once per
+    // chain. Checked by value iteration on a 0.5 m lattice of the wall world (the "network" is
+    // the lattice's bilinear interpolant, with a fresh deterministic noise of ±σ at every
+    // evaluation) against the sweep solver's T: noise-free, both converge to the same fixed
+    // point; with σ = 0.3 s the one-move iteration ends 1.4 s below that, the chained one 0.3 s
+    // (measured; the bounds: below by more than 0.5 s, and by less than half as much).
+    use neurohjr::dynamics::{chebyshev_time_to_disc, unsafe_distance};
+    use neurohjr::hjr;
+    use neurohjr::pinn::bellman::{Geometry, targets};
+    // Free space, frozen T = T₀: a fixed point for one move and for a chain of three.
+    let open = Scenario {
+        obstacles: vec![],
+        ..Scenario::builtin("scenario-1").unwrap()
+    };
+    let g = Geometry::new(&open, &ReachSettings::default(), 1.0);
+    let exact = |pts: &[[f32; 2]]| vec![-40.0f32; pts.len()];
+    let pts: Vec<[f32; 2]> = vec![[1.0, 1.0], [10.0, 30.0], [44.0, 2.0], [30.0, 41.0]];
+    for chain in [1, 3] {
+        for (p, t) in pts.iter().zip(targets(&g, &pts, Some(&exact), chain)) {
+            let x = [f64::from(p[0]), f64::from(p[1])];
+            let t0 = chebyshev_time_to_disc(x, open.goal, open.goal_radius, 1.0);
+            assert!(
+                (f64::from(t) - t0).abs() < 1e-4,
+                "chain {chain} at {p:?}: {t} vs {t0}"
+            );
+        }
+    }
+    // Value iteration on the wall world.
+    let s = Scenario::hard("wall").unwrap();
+    let g = Geometry::new(&s, &ReachSettings::default(), 1.0);
+    let grid = hjr::solve(&s, &hjr::SolveSettings::new(hjr::Method::Sweep, 181)).unwrap();
+    let t0 = |x: [f64; 2]| chebyshev_time_to_disc(x, s.goal, s.goal_radius, 1.0);
+    let (n, h) = (91usize, 0.5f64);
+    let nodes: Vec<[f32; 2]> = (0..n * n)
+        .map(|k| [((k % n) as f64 * h) as f32, ((k / n) as f64 * h) as f32])
+        .collect();
+    let interp = |l: &[f32], x: [f64; 2]| {
+        let fx = (x[0] / h).clamp(0.0, (n - 1) as f64 - 1e-9);
+        let fy = (x[1] / h).clamp(0.0, (n - 1) as f64 - 1e-9);
+        let (i, j) = (fx as usize, fy as usize);
+        let (a, b) = (fx - i as f64, fy - j as f64);
+        let v = |i: usize, j: usize| f64::from(l[j * n + i]);
+        (1.0 - a) * (1.0 - b) * v(i, j)
+            + a * (1.0 - b) * v(i + 1, j)
+            + (1.0 - a) * b * v(i, j + 1)
+            + a * b * v(i + 1, j + 1)
+    };
+    let noise = |p: &[f32; 2], k: usize| {
+        let z = f64::from(p[0]) * 12.9898 + f64::from(p[1]) * 78.233 + k as f64 * 37.719;
+        2.0 * (z.sin() * 43758.5453).fract().abs() - 1.0
+    };
+    let mean_error = |sigma: f64, chain: usize| {
+        let mut l = targets(&g, &nodes, None, chain);
+        for k in 0..20 {
+            let frozen = |ends: &[[f32; 2]]| -> Vec<f32> {
+                ends.iter()
+                    .map(|p| {
+                        let x = [f64::from(p[0]), f64::from(p[1])];
+                        raw_for_time(t0(x), 0.0, interp(&l, x) + sigma * noise(p, k))
+                    })
+                    .collect()
+            };
+            l = targets(&g, &nodes, Some(&frozen), chain);
+        }
+        let (mut e, mut m) = (0.0, 0);
+        for (p, t) in nodes.iter().zip(&l) {
+            let x = [f64::from(p[0]), f64::from(p[1])];
+            let truth = grid.interpolate(x);
+            if unsafe_distance(x, &s.obstacles, s.unsafe_radius()) >= 0.5 && truth.is_finite() {
+                e += f64::from(*t) - truth;
+                m += 1;
+            }
+        }
+        e / f64::from(m)
+    };
+    let (clean1, clean3) = (mean_error(0.0, 1), mean_error(0.0, 3));
+    let (noisy1, noisy3) = (mean_error(0.3, 1), mean_error(0.3, 3));
+    println!(
+        "mean T − T_sweep after 20 refreshes, σ 0: {clean1:.3} / {clean3:.3} s, σ 0.3: {noisy1:.3} / {noisy3:.3} s (one move / chain of 3)"
+    );
+    // Noise-free, both reach the same fixed point (measured 0.83 s above the sweep's T on
+    // average: the lattice's interpolation across the discs' edges and the finite move set).
+    assert!(
+        (clean1 - clean3).abs() < 0.05 && clean1.abs() < 1.0,
+        "{clean1} {clean3}"
+    );
+    let (drop1, drop3) = (clean1 - noisy1, clean3 - noisy3);
+    assert!(drop1 > 0.5, "the one-move iteration is biased low: {drop1}");
+    assert!(
+        drop3.abs() < 0.5 * drop1,
+        "the chain is biased less: {drop3} vs {drop1}"
+    );
+}
+
+#[test]
+fn a_reach_retrain_samples_the_ground_an_edit_vacated() {
+    // NeuroHJR-T's network still holds the barrier of a disc that an edit moved away, so the
+    // retrain adds VACATED_POINTS uniform points within R_d + 1 m of the old centre (in the new
+    // safe set and the world); with nothing vacated the samples are `sample`'s. The paper's kind
+    // resamples as before.
+    use neurohjr::dynamics::unsafe_distance;
+    let s = Scenario::builtin("scenario-1").unwrap();
+    let cfg = SamplingConfig::default();
+    assert_eq!(
+        sample_after_edit(&s, &cfg, 4, &[], 800),
+        sample(&s, &cfg, 4)
+    );
+    let mut moved = s.clone();
+    let old = s.obstacles[1];
+    moved.obstacles[1] = [30.0, 10.0];
+    let a = sample_after_edit(&moved, &cfg, 4, &[old], 800);
+    assert_eq!(a, sample_after_edit(&moved, &cfg, 4, &[old], 800), "seeded");
+    let base = sample(&moved, &cfg, 4).len();
+    assert_eq!(a.len(), base + 800);
+    let rd = moved.unsafe_radius();
+    for p in &a.points[base..] {
+        let x = [f64::from(p[0]), f64::from(p[1])];
+        assert!(neurohjr::scenario::dist(x, old) <= rd + 1.0 + 1e-6, "{x:?}");
+        assert!(
+            moved.contains(x) && unsafe_distance(x, &moved.obstacles, rd) >= 0.0,
+            "{x:?}"
+        );
+    }
+    // The trainers: a reach trainer gains the vacated points, a safety one does not.
+    let mut rc = TrainConfig::preset(Preset::Reach);
+    rc.sampling.n_collocation = 400;
+    rc.sampling.n_boundary = 200;
+    let mut t = Trainer::new(&s, rc, None).unwrap();
+    let before = t.points();
+    t.set_scenario(&moved);
+    assert_eq!(t.points(), before + VACATED_POINTS);
+    let mut p = Trainer::new(&s, small_cfg(), None).unwrap();
+    let before = p.points();
+    p.set_scenario(&moved);
+    assert_eq!(p.points(), before);
+    // A randomised world vacates every disc: at most VACATED_POINTS_TOTAL in all.
+    let other = Scenario::random(5, 10, neurohjr::scenario::Placement::Corridor(7.0)).unwrap();
+    let mut t = Trainer::new(&s, rc, None).unwrap();
+    t.set_scenario(&other);
+    assert!(t.points() <= 600 + VACATED_POINTS_TOTAL, "{}", t.points());
 }

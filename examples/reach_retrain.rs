@@ -9,7 +9,8 @@
 //! `RULE=old` (no `Trainer::begin_retrain`: the schedule's end, refreshes as in training), `LR`
 //! (a constant rate for the retrain), `CONTINUE=1` (without `LOAD`: the first budget continues
 //! the training's own trainer and Adam state, as the worker does; later budgets start anew from
-//! the weights), `SAVE_EDIT=PREFIX` (writes the edited world to `PREFIX.json` and each budget's
+//! the weights), `RADIUS=r` (the edit sets the obstacle radius to r instead of moving a disc),
+//! `SAVE_EDIT=PREFIX` (writes the edited world to `PREFIX.json` and each budget's
 //! retrained weights to `PREFIX-<budget>.json`, for `reach_probe`'s `LOAD=` and `STALL=1`).
 
 use neurohjr::Scenario;
@@ -56,7 +57,10 @@ fn main() -> Result<(), String> {
     let mut e = s.clone();
     let (a, b) = (s.start, s.goal);
     let o = *e.obstacles.get(k).ok_or("no such obstacle")?;
-    if std::env::var("ONTO").is_ok_and(|v| v == "route") {
+    if let Some(r) = std::env::var("RADIUS").ok().and_then(|v| v.parse::<f64>().ok()) {
+        // `RADIUS=r`: the edit is the obstacle radius (every disc), not a move.
+        e.obstacle_radius = r;
+    } else if std::env::var("ONTO").is_ok_and(|v| v == "route") {
         // Onto the network's own route, half-way along it.
         let st = ReachControllerSettings {
             safety_check: false,
@@ -71,7 +75,10 @@ fn main() -> Result<(), String> {
         e.obstacles[k] = [a[0] + f * d[0], a[1] + f * d[1]];
     }
     e.validate().map_err(|e| e.to_string())?;
-    println!("edit: obstacle {k} {o:?} -> {:?}", e.obstacles[k]);
+    println!(
+        "edit: obstacle {k} {o:?} -> {:?}, radius {} -> {}",
+        e.obstacles[k], s.obstacle_radius, e.obstacle_radius
+    );
     let save_edit = std::env::var("SAVE_EDIT").ok();
     if let Some(prefix) = &save_edit {
         std::fs::write(format!("{prefix}.json"), e.to_json()).map_err(|e| e.to_string())?;

@@ -4,6 +4,7 @@
 pub mod bellman;
 mod controller;
 mod fused;
+pub mod kernel;
 mod loss;
 mod model;
 mod reach;

@@ -57,7 +57,10 @@ fn main() -> Result<(), String> {
     let mut e = s.clone();
     let (a, b) = (s.start, s.goal);
     let o = *e.obstacles.get(k).ok_or("no such obstacle")?;
-    if let Some(r) = std::env::var("RADIUS").ok().and_then(|v| v.parse::<f64>().ok()) {
+    if let Some(r) = std::env::var("RADIUS")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+    {
         // `RADIUS=r`: the edit is the obstacle radius (every disc), not a move.
         e.obstacle_radius = r;
     } else if std::env::var("ONTO").is_ok_and(|v| v == "route") {

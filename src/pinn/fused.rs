@@ -91,24 +91,16 @@ fn matmul(dst: &mut [f32], lhs: Mat<'_>, rhs: Mat<'_>) {
         dst[..m * n].fill(0.0);
         return;
     }
-    // wasm32: the hidden layers' products (n and k the layer width) on the packed 6 × 8 block;
+    // wasm32: the hidden layers' products (n and k the layer width) on `kernel`'s 4 × 8 block;
     // the head's thin ones (n or k = 3) stay gemm's.
     #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
     if n >= super::kernel::NR && k >= super::kernel::NR && super::kernel::blocked() {
         use super::kernel::{Packs, Strided, WasmLanes};
         use std::cell::RefCell;
         thread_local! { static PACKS: RefCell<Packs> = RefCell::new(Packs::default()); }
-        fn strided<'a>(o: &Mat<'a>) -> Strided<'a> {
-            let (_, _, cs, rs) = o.shape();
-            Strided {
-                data: o.data,
-                rs: rs as usize,
-                cs: cs as usize,
-            }
-        }
-        PACKS.with_borrow_mut(|p| {
-            super::kernel::matmul::<WasmLanes>(p, dst, (m, n, k), strided(&lhs), strided(&rhs));
-        });
+        let a = Strided::matrix(lhs.data, lhs.rows, lhs.cols, lhs.transposed);
+        let b = Strided::matrix(rhs.data, rhs.rows, rhs.cols, rhs.transposed);
+        PACKS.with_borrow_mut(|p| super::kernel::matmul::<WasmLanes>(p, dst, (m, n, k), a, b));
         return;
     }
     // SAFETY: the asserts above keep every index the strides reach inside the three slices

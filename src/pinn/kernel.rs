@@ -126,7 +126,26 @@ pub struct Strided<'a> {
     pub cs: usize,
 }
 
-impl Strided<'_> {
+impl<'a> Strided<'a> {
+    /// The row-major `rows × cols` matrix stored in `data`, as is or transposed (element (i, j)
+    /// is then the stored (j, i)).
+    pub fn matrix(data: &'a [f32], rows: usize, cols: usize, transposed: bool) -> Self {
+        debug_assert!(data.len() >= rows * cols, "Strided::matrix: data length");
+        if transposed {
+            Self {
+                data,
+                rs: 1,
+                cs: cols,
+            }
+        } else {
+            Self {
+                data,
+                rs: cols,
+                cs: 1,
+            }
+        }
+    }
+
     #[inline(always)]
     fn at(&self, i: usize, j: usize) -> f32 {
         self.data[i * self.rs + j * self.cs]
@@ -248,30 +267,14 @@ mod tests {
                 let a: Vec<f32> = (0..m * k).map(|_| next()).collect();
                 let b: Vec<f32> = (0..k * n).map(|_| next()).collect();
                 let sa = if ta {
-                    Strided {
-                        data: &a,
-                        rs: 1,
-                        cs: m,
-                    }
+                    Strided::matrix(&a, k, m, true)
                 } else {
-                    Strided {
-                        data: &a,
-                        rs: k,
-                        cs: 1,
-                    }
+                    Strided::matrix(&a, m, k, false)
                 };
                 let sb = if tb {
-                    Strided {
-                        data: &b,
-                        rs: 1,
-                        cs: k,
-                    }
+                    Strided::matrix(&b, n, k, true)
                 } else {
-                    Strided {
-                        data: &b,
-                        rs: n,
-                        cs: 1,
-                    }
+                    Strided::matrix(&b, k, n, false)
                 };
                 let want = naive(m, n, k, sa, sb);
                 let mut got = vec![f32::NAN; m * n + 3];

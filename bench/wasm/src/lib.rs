@@ -78,8 +78,8 @@ fn kernel_check() -> String {
     ] {
         let a: Vec<f32> = (0..m * k).map(|_| next()).collect();
         let b: Vec<f32> = (0..k * n).map(|_| next()).collect();
-        let sa = if ta { Strided { data: &a, rs: 1, cs: m } } else { Strided { data: &a, rs: k, cs: 1 } };
-        let sb = if tb { Strided { data: &b, rs: 1, cs: k } } else { Strided { data: &b, rs: n, cs: 1 } };
+        let sa = if ta { Strided::matrix(&a, k, m, true) } else { Strided::matrix(&a, m, k, false) };
+        let sb = if tb { Strided::matrix(&b, n, k, true) } else { Strided::matrix(&b, k, n, false) };
         let (mut x, mut y) = (vec![0.0f32; m * n], vec![0.0f32; m * n]);
         matmul::<WasmLanes>(&mut packs, &mut x, (m, n, k), sa, sb);
         matmul::<[f32; 4]>(&mut packs, &mut y, (m, n, k), sa, sb);
@@ -93,7 +93,7 @@ fn kernel_check() -> String {
     let b: Vec<f32> = (0..k * n).map(|_| next()).collect();
     let mut x = vec![0.0f32; m * n];
     let (median, min) = time(50, || {
-        matmul::<WasmLanes>(&mut packs, &mut x, (m, n, k), Strided { data: &a, rs: k, cs: 1 }, Strided { data: &b, rs: n, cs: 1 });
+        matmul::<WasmLanes>(&mut packs, &mut x, (m, n, k), Strided::matrix(&a, m, k, false), Strided::matrix(&b, k, n, false));
     });
     let gflops = 2.0 * (m * n * k) as f64 / (min * 1e6);
     let product = serde_json::json!({"bench": "kernel_768x128x128", "median_ms": median, "min_ms": min, "gflops_at_min": gflops, "runs": 50, "target": "wasm32"}).to_string();

@@ -12,6 +12,7 @@
 //! tensors, and their gradients with respect to those outputs come back here for the backward.
 //! `tests/neurohjr/pinn.rs` checks outputs and weight gradients against burn's autodiff.
 
+use super::kernel::Strided;
 use super::weights::Layer;
 
 /// The most points one chunk carries (so a chunk's activations stay in a few MB).
@@ -66,13 +67,20 @@ impl<'a> Mat<'a> {
             transposed: true,
         }
     }
+    /// The operand as `kernel`'s strided view: the one stride rule for gemm's products and the
+    /// wasm32 block's.
+    fn strided(&self) -> Strided<'a> {
+        Strided::matrix(self.data, self.rows, self.cols, self.transposed)
+    }
     /// (rows, cols) of the operand as used, and its (column, row) strides.
     fn shape(&self) -> (usize, usize, isize, isize) {
-        if self.transposed {
-            (self.cols, self.rows, self.cols as isize, 1)
+        let s = self.strided();
+        let (rows, cols) = if self.transposed {
+            (self.cols, self.rows)
         } else {
-            (self.rows, self.cols, 1, self.cols as isize)
-        }
+            (self.rows, self.cols)
+        };
+        (rows, cols, s.cs as isize, s.rs as isize)
     }
 }
 
@@ -95,11 +103,10 @@ fn matmul(dst: &mut [f32], lhs: Mat<'_>, rhs: Mat<'_>) {
     // the head's thin ones (n or k = 3) stay gemm's.
     #[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
     if n >= super::kernel::NR && k >= super::kernel::NR && super::kernel::blocked() {
-        use super::kernel::{Packs, Strided, WasmLanes};
+        use super::kernel::{Packs, WasmLanes};
         use std::cell::RefCell;
         thread_local! { static PACKS: RefCell<Packs> = RefCell::new(Packs::default()); }
-        let a = Strided::matrix(lhs.data, lhs.rows, lhs.cols, lhs.transposed);
-        let b = Strided::matrix(rhs.data, rhs.rows, rhs.cols, rhs.transposed);
+        let (a, b) = (lhs.strided(), rhs.strided());
         PACKS.with_borrow_mut(|p| super::kernel::matmul::<WasmLanes>(p, dst, (m, n, k), a, b));
         return;
     }

@@ -249,12 +249,10 @@ mod tests {
 
     #[test]
     fn the_blocked_product_is_the_triple_loop_for_every_edge_and_transpose() {
+        use rand::{Rng, SeedableRng};
         let mut packs = Packs::default();
-        let mut seed = 1u32;
-        let mut next = move || {
-            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (seed >> 8) as f32 / (1u32 << 24) as f32 - 0.5
-        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut next = || rng.random_range(-0.5f32..0.5);
         for (m, n, k) in [
             (1, 1, 1),
             (5, 7, 3),

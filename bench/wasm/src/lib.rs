@@ -55,13 +55,14 @@ pub fn run_benches(runs: usize) -> String {
         });
         out.push(serde_json::json!({"bench": "policy_query", "median_ms": median, "min_ms": min, "runs": 2001, "target": "wasm32"}).to_string());
     }
-    out.push(kernel_check());
+    out.extend(kernel_lines());
     out.join("\n")
 }
 
-/// The wasm32 lanes of `pinn::kernel` against its scalar stand-in (which `cargo test` checks
-/// against a triple loop) on the training step's shapes: the largest relative difference.
-fn kernel_check() -> String {
+/// Two lines on `pinn::kernel`: `kernel_check`, its wasm32 lanes against its scalar stand-in
+/// (which `cargo test` checks against a triple loop) on the training step's shapes (the largest
+/// relative difference), and `kernel_768x128x128`, the forward's product alone.
+fn kernel_lines() -> [String; 2] {
     use neurohjr::pinn::kernel::{Packs, Strided, WasmLanes, matmul};
     let mut seed = 7u32;
     let mut next = move || {
@@ -96,6 +97,8 @@ fn kernel_check() -> String {
         matmul::<WasmLanes>(&mut packs, &mut x, (m, n, k), Strided::matrix(&a, m, k, false), Strided::matrix(&b, k, n, false));
     });
     let gflops = 2.0 * (m * n * k) as f64 / (min * 1e6);
-    let product = serde_json::json!({"bench": "kernel_768x128x128", "median_ms": median, "min_ms": min, "gflops_at_min": gflops, "runs": 50, "target": "wasm32"}).to_string();
-    serde_json::json!({"bench": "kernel_check", "max_rel_diff": worst, "target": "wasm32"}).to_string() + "\n" + &product
+    [
+        serde_json::json!({"bench": "kernel_check", "max_rel_diff": worst, "target": "wasm32"}).to_string(),
+        serde_json::json!({"bench": "kernel_768x128x128", "median_ms": median, "min_ms": min, "gflops_at_min": gflops, "runs": 50, "target": "wasm32"}).to_string(),
+    ]
 }

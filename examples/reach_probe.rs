@@ -2,12 +2,16 @@
 //! sweep solver and its routes alone: `cargo run --release --example reach_probe -- wall`.
 //!
 //! The world is a built-in (`scenario-1` …) or a hard world (`wall`, `u-trap`, `dense-30`,
-//! `goal-cluster`) or `random-<seed>` (10 discs in the built-ins' corridor) or a scenario file `NAME.json`. Environment overrides for experiments: `EPOCHS`, `LR`, `LREND` (0: constant),
+//! `goal-cluster`) or `random-<seed>` (10 discs in the built-ins' corridor) or `crowded-<seed>-<n>`
+//! (the scaling study's n discs anywhere) or a scenario file `NAME.json`. Environment overrides for experiments: `EPOCHS`, `LR`, `LREND` (0: constant),
 //! `REFRESH`, `CHAIN`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `SEED`, `LOOK` (lookahead s), `DIP` (dip
-//! tolerance s); `SAVE=FILE` writes the weights, `LOAD=FILE` skips training; `MAP=1` prints the
+//! tolerance s); `START=x,y` moves the start; `SAVE=FILE` writes the weights, `LOAD=FILE` skips training; `MAP=1` prints the
 //! mean signed error T_nn − T_sweep over 5 m blocks (top row: the top of the world); `STALL=1`
 //! prints the route from the start (every 2 s) and T_nn / T_sweep on a 0.5 m lattice round
-//! where it ended (top row: +2 m).
+//! where it ended (top row: +2 m); `LEVEL` sets the level walk's tolerance, s (0: off), `HOLD=0` turns the hold across ridges off;
+//! `VERIFY=k` rolls the network alone out from `reproduce`'s k uniform safe starts and prints how
+//! many reach, stall or violate, and the starts that do not reach (`VERIFY_OUT=FILE`: every
+//! start's outcome and time).
 
 use neurohjr::Scenario;
 use neurohjr::dynamics::unsafe_distance;
@@ -29,12 +33,30 @@ fn main() -> Result<(), String> {
         .and_then(|k| k.parse::<u64>().ok())
     {
         Some(seed) => Scenario::random(seed, 10, neurohjr::scenario::Placement::Corridor(7.0)),
+        None if name.starts_with("crowded-") => {
+            // crowded-SEED-N: the scaling study's worlds (`Placement::Crowded`).
+            let mut parts = name["crowded-".len()..].split('-').map(str::parse::<u64>);
+            match (parts.next(), parts.next()) {
+                (Some(Ok(seed)), Some(Ok(n))) => {
+                    Scenario::random(seed, n as usize, neurohjr::scenario::Placement::Crowded)
+                }
+                _ => return Err(format!("`{name}`: expected crowded-SEED-N")),
+            }
+        }
         None if name.ends_with(".json") => std::fs::read_to_string(&name)
             .map_err(|e| neurohjr::scenario::ScenarioError::Json(e.to_string()))
             .and_then(|t| Scenario::from_json(&t)),
         None => Scenario::builtin(&name).or_else(|_| Scenario::hard(&name)),
     }
     .map_err(|e| e.to_string())?;
+    let mut s = s;
+    if let Ok(v) = std::env::var("START") {
+        let xy: Vec<f64> = v.split(',').filter_map(|t| t.trim().parse().ok()).collect();
+        match xy[..] {
+            [x, y] => s.start = [x, y],
+            _ => return Err(format!("START=`{v}`: expected x,y")),
+        }
+    }
     let mut cfg = TrainConfig::preset(Preset::Reach);
     if let Some(v) = env("EPOCHS") {
         cfg.epochs = v as usize;
@@ -159,8 +181,7 @@ fn main() -> Result<(), String> {
             println!("{}", row.join(" "));
         }
     }
-    let mut runs = String::new();
-    for engage in [Engage::Start, Engage::Sensed] {
+    let settings = |engage| {
         let mut st = ReachControllerSettings {
             engage,
             safety_check: false,
@@ -172,6 +193,76 @@ fn main() -> Result<(), String> {
         if let Some(v) = env("DIP") {
             st.policy.dip_tolerance = v;
         }
+        if let Some(v) = env("LEVEL") {
+            st.policy.level_tolerance = v;
+        }
+        if let Some(v) = env("HOLD") {
+            st.policy.ridge_hold = v != 0.0;
+        }
+        st
+    };
+    if let Some(k) = env("VERIFY") {
+        let cfg = neurohjr::report::ReproduceConfig {
+            verify_k: k as usize,
+            ..Default::default()
+        };
+        let starts = neurohjr::report::verify_starts(&name, &s, &cfg);
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let chunk = starts.len().div_ceil(threads).max(1);
+        let results: Vec<_> = std::thread::scope(|sc| {
+            let hs: Vec<_> = starts
+                .chunks(chunk)
+                .map(|part| {
+                    let w = &w;
+                    let s = &s;
+                    sc.spawn(move || {
+                        part.iter()
+                            .map(|p| {
+                                let mut c = ReachController::new(
+                                    w.clone(),
+                                    settings(Engage::Start),
+                                    Default::default(),
+                                );
+                                let r = rollout(s, *p, None, &mut c, &RolloutConfig::default());
+                                (*p, r.metrics)
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            hs.into_iter()
+                .flat_map(|h| h.join().unwrap_or_default())
+                .collect()
+        });
+        let reached = results.iter().filter(|r| r.1.reached).count();
+        let violated = results.iter().filter(|r| r.1.violated).count();
+        let mean_t: f64 = results
+            .iter()
+            .filter(|r| r.1.reached)
+            .map(|r| r.1.time_s)
+            .sum::<f64>()
+            / reached.max(1) as f64;
+        println!(
+            "verify {name}: {} starts, reached {reached}, violated {violated}, mean time reached {mean_t:.3} s",
+            results.len()
+        );
+        if let Ok(f) = std::env::var("VERIFY_OUT") {
+            let lines: Vec<String> = results
+                .iter()
+                .map(|(p, m)| format!("{} {} {} {}", p[0], p[1], m.reached, m.time_s))
+                .collect();
+            std::fs::write(f, lines.join("\n") + "\n").map_err(|e| e.to_string())?;
+        }
+        for (p, m) in results.iter().filter(|r| !r.1.reached) {
+            println!(
+                "  not reached from ({:.2}, {:.2}): {:?} after {:.1} s",
+                p[0], p[1], m.reason, m.time_s
+            );
+        }
+    }
+    let mut runs = String::new();
+    for engage in [Engage::Start, Engage::Sensed] {
+        let st = settings(engage);
         let mut c = ReachController::new(w.clone(), st, Default::default());
         let m = rollout(&s, s.start, None, &mut c, &RolloutConfig::default()).metrics;
         runs += &format!(

@@ -5,7 +5,7 @@ mod levelset;
 mod policy;
 mod sweep;
 
-pub use policy::{BOX_CANDIDATES, HjrPolicy, PolicySettings, TimeField, box_control};
+pub use policy::{BOX_CANDIDATES, HjrPolicy, PolicySettings, StallGuard, TimeField, box_control};
 
 use crate::dynamics::{chebyshev_time_to_disc, segment_unsafe_distance, unsafe_distance};
 use crate::scenario::{Point, Scenario};

@@ -19,6 +19,14 @@ pub struct PolicySettings {
     /// still to count as lowering T, s. Dips of a learned T are smaller; a barrier climbs far
     /// faster, so a command that would cross one is not taken. Default 0.
     pub dip_tolerance: f64,
+    /// With a [`StallGuard`]: where no command lowers T, a move whose T a lookahead on is at most
+    /// this above T here counts as level, and the walk takes it rather than stopping, s.
+    /// Default 0 (off: the grid policy stops where nothing lowers T, which on a grid's T is only
+    /// the goal). NeuroHJR-T: 0.1 (docs/method.md).
+    pub level_tolerance: f64,
+    /// With a [`StallGuard`]: where the policy rocks on the spot, hold the command across the
+    /// ridge of T it rocks on. Default false (the grid policy); NeuroHJR-T: true.
+    pub ridge_hold: bool,
 }
 
 impl Default for PolicySettings {
@@ -27,6 +35,8 @@ impl Default for PolicySettings {
             dead_band: 0.05,
             lookahead: 0.0,
             dip_tolerance: 0.0,
+            level_tolerance: 0.0,
+            ridge_hold: false,
         }
     }
 }
@@ -110,6 +120,25 @@ pub fn box_control(
     fallback
 }
 
+/// Along the way from `p` to the probe `ahead` seconds on along `u`: T never more than the dip
+/// tolerance above T `here` (probed every 0.25 s; always true one step ahead).
+fn no_climb(
+    field: &dyn TimeField,
+    p: Point,
+    u: Point,
+    here: f64,
+    ahead: f64,
+    settings: &PolicySettings,
+    dynamics: &BoxDynamics,
+) -> bool {
+    let steps = ((ahead / 0.25).ceil() as usize).max(1);
+    ahead <= dynamics.dt
+        || (1..steps).all(|k| {
+            let t = ahead * k as f64 / steps as f64;
+            field.time([p[0] + t * u[0], p[1] + t * u[1]]) <= here + settings.dip_tolerance
+        })
+}
+
 /// [`box_control`] judged `ahead` seconds ahead: the command and whether it lowers T.
 fn judge(
     field: &dyn TimeField,
@@ -127,15 +156,7 @@ fn judge(
             segment_unsafe_distance(p, q, known, rd) >= 0.0
         })
     };
-    // Along the way to the probe: T never more than the tolerance above T here.
-    let steps = ((ahead / 0.25).ceil() as usize).max(1);
-    let no_climb = |u: Point| {
-        ahead <= dynamics.dt
-            || (1..steps).all(|k| {
-                let t = ahead * k as f64 / steps as f64;
-                field.time([p[0] + t * u[0], p[1] + t * u[1]]) <= here + settings.dip_tolerance
-            })
-    };
+    let no_climb = |u: Point| no_climb(field, p, u, here, ahead, settings, dynamics);
     if let Some(g) = field.time_gradient(p) {
         let norm = g[0].abs() + g[1].abs();
         if norm > 0.0 && norm.is_finite() {
@@ -194,4 +215,187 @@ impl HjrPolicy {
             dynamics,
         )
     }
+}
+
+/// How many past positions [`StallGuard`] compares with, to see the policy rock.
+const ROCK_MEMORY: usize = 8;
+
+/// [`box_control`] kept from stopping and from rocking on a learned T, for NeuroHJR-T. Two
+/// rules, each only where the plain policy would not get on (a run the plain policy drives on
+/// is driven the same, command for command):
+///
+/// - **A level walk.** Where no command lowers T (so the box policy's best is to stay), it takes
+///   a *level* move — T a lookahead on at most [`PolicySettings::level_tolerance`] above T here,
+///   no climb beyond the dip tolerance on the way, safe under `check` — and keeps taking the same
+///   one while it stays level. While it walks, a command that would turn back against the walk
+///   (a one-step dip back into the spot it left) is not taken. At most `max_steps` level steps
+///   are taken until T has fallen by the tolerance below where the walk began; then it is the
+///   plain policy again (which stops). A learned T's barrier can refuse the one descending way
+///   out of a disc's slow margin while a sideways move is level (the truth's T is flat along the
+///   box's minor axis): walking it frees the vehicle where the plain policy stalls.
+/// - **Holding across a ridge** ([`PolicySettings::ridge_hold`]). Where the vehicle comes back
+///   within half a step of where it was in the last [`ROCK_MEMORY`] steps (the policy rocks
+///   between two sides of a ridge of the learned T, each side's lookahead pointing across to the
+///   other), it holds the command it is about to repeat for up to the lookahead's span (at least
+///   one step), turning back against it only where the held command no longer lowers T.
+///
+/// docs/method.md, "Where NeuroHJR-T stopped: a level walk and a hold across ridges".
+#[derive(Debug, Clone)]
+pub struct StallGuard {
+    /// The level move taken last step, if the last step was one.
+    last: Option<Point>,
+    /// Level moves taken since the count began.
+    steps: usize,
+    /// T where the count began (∞: no count).
+    from: f64,
+    /// The last positions, newest last.
+    recent: std::collections::VecDeque<Point>,
+    /// The held command and the steps it is still held for.
+    hold: Option<(Point, usize)>,
+}
+
+impl Default for StallGuard {
+    fn default() -> Self {
+        Self {
+            last: None,
+            steps: 0,
+            from: f64::INFINITY,
+            recent: std::collections::VecDeque::with_capacity(ROCK_MEMORY + 1),
+            hold: None,
+        }
+    }
+}
+
+impl StallGuard {
+    /// Forgets the walk and the hold (a new run).
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    /// Whether the last command was a level move.
+    pub fn walking(&self) -> bool {
+        self.last.is_some()
+    }
+
+    /// Whether a command is held across a ridge.
+    pub fn holding(&self) -> bool {
+        self.hold.is_some()
+    }
+
+    /// The command at `p`: [`box_control`]'s, a level move where that is to stay (or to turn
+    /// back against the walk), or the held command where that turns back across a ridge.
+    pub fn control(
+        &mut self,
+        field: &dyn TimeField,
+        p: Point,
+        check: Option<(&[Point], f64)>,
+        settings: &PolicySettings,
+        dynamics: &BoxDynamics,
+        max_steps: usize,
+    ) -> Option<Point> {
+        let u = box_control(field, p, check, settings, dynamics)?;
+        let here = field.time(p);
+        let ahead = settings.lookahead.min(here).max(dynamics.dt);
+        let u = if settings.ridge_hold {
+            self.ridge(field, p, u, here, ahead, check, settings, dynamics)
+        } else {
+            u
+        };
+        let tol = settings.level_tolerance;
+        if tol <= 0.0 || tol.is_nan() {
+            return Some(u);
+        }
+        if here < self.from - tol {
+            // T has fallen by the tolerance: a fresh count.
+            self.last = None;
+            self.steps = 0;
+            self.from = f64::INFINITY;
+        }
+        let back = self.last.is_some_and(|l| u[0] * l[0] + u[1] * l[1] < 0.0);
+        if (u != [0.0, 0.0] && !back) || self.steps >= max_steps {
+            self.last = None;
+            return Some(u);
+        }
+        let level = |c: Point| {
+            let v = field.time([p[0] + ahead * c[0], p[1] + ahead * c[1]]);
+            (v.is_finite()
+                && v <= here + tol
+                && safe_step(p, c, check, dynamics)
+                && no_climb(field, p, c, here, ahead, settings, dynamics))
+            .then_some(v)
+        };
+        let pick = match self.last.filter(|&c| level(c).is_some()) {
+            Some(c) => Some(c),
+            None => BOX_CANDIDATES
+                .iter()
+                .map(|c| [c[0] * dynamics.u_max, c[1] * dynamics.u_max])
+                .filter(|c| *c != [0.0, 0.0])
+                .filter(|c| self.last.is_none_or(|l| c[0] * l[0] + c[1] * l[1] >= 0.0))
+                .filter_map(|c| level(c).map(|v| (v, c)))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, c)| c),
+        };
+        match pick {
+            Some(c) => {
+                if self.from.is_infinite() {
+                    self.from = here;
+                }
+                self.last = Some(c);
+                self.steps += 1;
+                Some(c)
+            }
+            None => {
+                self.last = None;
+                Some(u)
+            }
+        }
+    }
+
+    /// The hold across a ridge: the plain command `u`, or the held one.
+    #[allow(clippy::too_many_arguments)]
+    fn ridge(
+        &mut self,
+        field: &dyn TimeField,
+        p: Point,
+        u: Point,
+        here: f64,
+        ahead: f64,
+        check: Option<(&[Point], f64)>,
+        settings: &PolicySettings,
+        dynamics: &BoxDynamics,
+    ) -> Point {
+        let half = 0.5 * dynamics.dt * dynamics.u_max;
+        let rocked = self
+            .recent
+            .iter()
+            .any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) < half);
+        self.recent.push_back(p);
+        if self.recent.len() > ROCK_MEMORY {
+            self.recent.pop_front();
+        }
+        if self.hold.is_none() && rocked && u != [0.0, 0.0] {
+            let span = ((ahead / dynamics.dt).round() as usize).max(1);
+            self.hold = Some((u, span));
+        }
+        let Some((c, left)) = self.hold else {
+            return u;
+        };
+        self.hold = (left > 1).then_some((c, left - 1));
+        let lowers = || {
+            field.time([p[0] + ahead * c[0], p[1] + ahead * c[1]]) < here
+                && safe_step(p, c, check, dynamics)
+                && no_climb(field, p, c, here, ahead, settings, dynamics)
+        };
+        if u[0] * c[0] + u[1] * c[1] < 0.0 && lowers() {
+            c
+        } else {
+            u
+        }
+    }
+}
+
+/// One step from `p` along `u` is safe under `check` (always, without one).
+fn safe_step(p: Point, u: Point, check: Option<(&[Point], f64)>, dynamics: &BoxDynamics) -> bool {
+    check
+        .is_none_or(|(known, rd)| segment_unsafe_distance(p, dynamics.step(p, u), known, rd) >= 0.0)
 }

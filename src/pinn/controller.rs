@@ -329,7 +329,8 @@ pub struct ReachControllerSettings {
     pub engage: Engage,
     /// The box policy: dead band 0.05 (the grid's), lookahead 2 s with a dip tolerance of
     /// 0.5 s (a learned T has shallow dips that a one-step judgement takes for minima; its
-    /// barrier climbs far faster than the tolerance). Chosen by measurement, docs/method.md.
+    /// barrier climbs far faster than the tolerance); a level walk where nothing lowers T
+    /// (level within 0.1 s) and a hold across ridges where it rocks ([`crate::hjr::StallGuard`]). Chosen by measurement, docs/method.md.
     pub policy: crate::hjr::PolicySettings,
     /// With [`Engage::Sensed`]: engage within this clearance of the straight segment, m.
     /// Default 0.3 (NeuroHJR's margin).
@@ -346,6 +347,8 @@ impl Default for ReachControllerSettings {
             policy: crate::hjr::PolicySettings {
                 lookahead: 2.0,
                 dip_tolerance: 0.5,
+                level_tolerance: 0.1,
+                ridge_hold: true,
                 ..Default::default()
             },
             switch_margin: 0.3,
@@ -366,6 +369,8 @@ pub struct ReachController {
     pub dynamics: BoxDynamics,
     /// The last [`STALL_STEPS`] positions, for the stall check.
     recent: std::collections::VecDeque<Point>,
+    /// Where nothing lowers T_nn or the policy rocks: the level walk and the hold.
+    walk: crate::hjr::StallGuard,
 }
 
 /// NeuroHJR-T declares itself stalled when it has stayed within [`STALL_RADIUS`] of where it is
@@ -388,6 +393,7 @@ impl ReachController {
             settings,
             dynamics,
             recent: std::collections::VecDeque::with_capacity(STALL_STEPS + 1),
+            walk: Default::default(),
         }
     }
 }
@@ -398,6 +404,7 @@ impl Controller for ReachController {
     }
     fn reset(&mut self) {
         self.recent.clear();
+        self.walk.reset();
     }
     fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
         let p = obs.position;
@@ -419,17 +426,21 @@ impl Controller for ReachController {
             }
         };
         if !engaged {
+            self.walk.reset();
             return ControlOutput::simple(
                 straight_control(p, obs.map.goal, &self.dynamics),
                 Mode::Straight,
             );
         }
-        let u = crate::hjr::box_control(
+        // Where nothing lowers T_nn (a level walk, for at most the stall check's span) or the
+        // policy rocks (a hold across the ridge): the stall guard; elsewhere the plain policy.
+        let u = self.walk.control(
             &self.weights,
             p,
             None,
             &self.settings.policy,
             &self.dynamics,
+            STALL_STEPS,
         );
         let (u, replaced) = match u {
             Some(u) if self.settings.safety_check => safety_check(p, u, obs.map, &self.dynamics),

@@ -707,16 +707,9 @@ pub fn accuracy(name: &str, s: &Scenario, w: &PinnWeights, nodes: usize, clip: f
     }
 }
 
-/// Rolls out a network's controller (NeuroHJR or NeuroHJR-T, by its kind) from `k` uniform safe
-/// starts and bounds the violation rate, with its one-step safety check on or off
-/// (`safety_check`; off verifies the network alone).
-pub fn verify(
-    name: &str,
-    s: &Scenario,
-    w: &PinnWeights,
-    cfg: &ReproduceConfig,
-    safety_check: bool,
-) -> VerifyRow {
+/// The verification's `cfg.verify_k` uniform safe starts on `s` (outside every unsafe disc and
+/// the goal region), drawn from `cfg.seed` and the world's `name`: the same starts in every run.
+pub fn verify_starts(name: &str, s: &Scenario, cfg: &ReproduceConfig) -> Vec<crate::Point> {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ salt(name) ^ 0xabcd);
     let rd = s.unsafe_radius();
     let mut starts = Vec::with_capacity(cfg.verify_k);
@@ -730,6 +723,20 @@ pub fn verify(
             starts.push(p);
         }
     }
+    starts
+}
+
+/// Rolls out a network's controller (NeuroHJR or NeuroHJR-T, by its kind) from `k` uniform safe
+/// starts and bounds the violation rate, with its one-step safety check on or off
+/// (`safety_check`; off verifies the network alone).
+pub fn verify(
+    name: &str,
+    s: &Scenario,
+    w: &PinnWeights,
+    cfg: &ReproduceConfig,
+    safety_check: bool,
+) -> VerifyRow {
+    let starts = verify_starts(name, s, cfg);
     let results = par_map(&starts, |p| {
         let settings = NeuroHjrSettings {
             safety_check,

@@ -265,3 +265,183 @@ fn zero_contour_of_a_disc_lies_on_its_circle() {
     inf.values.iter_mut().for_each(|x| *x = f64::INFINITY);
     assert!(inf.contour(0.0).is_empty());
 }
+
+/// Chebyshev time to (40, 40), a slight rise away from x = 33 (a learned T is never exactly
+/// level) and a barrier of +50 s over 30 < x < 40, 23 < y < 27: from (33, 22) every way up
+/// climbs the barrier (one step at a time up to its edge) and every other move is slightly
+/// uphill, the shape that stalls NeuroHJR-T in a disc's slow margin.
+struct Shelf;
+
+impl hjr::TimeField for Shelf {
+    fn time(&self, p: neurohjr::Point) -> f64 {
+        let cheb = (40.0 - p[0]).abs().max((40.0 - p[1]).abs());
+        let bump = if p[0] > 30.0 && p[0] < 40.0 && p[1] > 23.0 && p[1] < 27.0 {
+            50.0
+        } else {
+            0.0
+        };
+        cheb + 0.01 * (p[0] - 33.0).abs() + bump
+    }
+    fn time_gradient(&self, p: neurohjr::Point) -> Option<neurohjr::Point> {
+        let h = 1e-4;
+        let d = |e: neurohjr::Point| {
+            (self.time([p[0] + e[0], p[1] + e[1]]) - self.time([p[0] - e[0], p[1] - e[1]]))
+                / (2.0 * h)
+        };
+        Some([d([h, 0.0]), d([0.0, h])])
+    }
+}
+
+#[test]
+fn a_level_walk_leaves_a_shelf_where_the_plain_policy_stops() {
+    use neurohjr::dynamics::BoxDynamics;
+    use neurohjr::hjr::{PolicySettings, StallGuard, TimeField, box_control};
+    let dynamics = BoxDynamics::default();
+    let plain = PolicySettings {
+        lookahead: 2.0,
+        dip_tolerance: 0.5,
+        ..Default::default()
+    };
+    // The plain policy climbs one step at a time to the barrier's edge and stays there: no
+    // command lowers T.
+    let mut start = [33.0, 22.0];
+    for _ in 0..100 {
+        let u = box_control(&Shelf, start, None, &plain, &dynamics).expect("T is finite");
+        start = dynamics.step(start, u);
+    }
+    assert_eq!(
+        box_control(&Shelf, start, None, &plain, &dynamics),
+        Some([0.0, 0.0]),
+        "at {start:?}"
+    );
+    assert!(
+        (start[1] - 23.0).abs() < 0.11 && Shelf.time(start) < 40.0,
+        "at {start:?}"
+    );
+    // A tolerance of 0 is the plain policy.
+    let mut off = StallGuard::default();
+    assert_eq!(
+        off.control(&Shelf, start, None, &plain, &dynamics, 100),
+        Some([0.0, 0.0])
+    );
+    // With the walk: sideways along the barrier, never reversing, never onto it, then up past
+    // its end to the goal.
+    let walk_settings = PolicySettings {
+        level_tolerance: 0.1,
+        ..plain
+    };
+    let mut walk = StallGuard::default();
+    let mut p = start;
+    let mut last: Option<neurohjr::Point> = None;
+    let mut reached = false;
+    for _ in 0..1000 {
+        let u = walk
+            .control(&Shelf, p, None, &walk_settings, &dynamics, 100)
+            .expect("T is finite");
+        if let Some(l) = last {
+            assert!(
+                u[0] * l[0] + u[1] * l[1] >= 0.0 || !walk.walking(),
+                "reversed {l:?} → {u:?} at {p:?}"
+            );
+        }
+        last = walk.walking().then_some(u);
+        p = dynamics.step(p, u);
+        // (The plain policy's 0.25 s probes may clip the barrier's square corner; a level move
+        // never climbs it.)
+        assert!(
+            !walk.walking() || Shelf.time(p) < 40.0,
+            "a level move onto the barrier at {p:?}"
+        );
+        if (p[0] - 40.0).hypot(p[1] - 40.0) < 0.5 {
+            reached = true;
+            break;
+        }
+    }
+    assert!(reached, "the walk did not reach the goal, ended at {p:?}");
+    // The walk is bounded: with at most 20 level steps it goes 2 m along the barrier, then the
+    // plain policy takes it back down to where it stopped, and it stays.
+    let mut short = StallGuard::default();
+    let mut p = start;
+    let mut far_x = p[0];
+    for _ in 0..300 {
+        let u = short
+            .control(&Shelf, p, None, &walk_settings, &dynamics, 20)
+            .expect("T is finite");
+        p = dynamics.step(p, u);
+        far_x = far_x.max(p[0]);
+    }
+    assert!(
+        (far_x - start[0] - 2.0).abs() < 1e-9,
+        "the capped walk went to x = {far_x}"
+    );
+    assert!(
+        (p[0] - start[0]).abs() < 0.11 && p[1] == start[1],
+        "the capped walk ended at {p:?}"
+    );
+}
+
+/// A ridge of T along the diagonal x = y, falling off on both sides at 0.3 s/m, with a narrow
+/// dip 0.25 m either side of it (slope 0.8 s/m), and a fall of 0.2 s/m along the ridge: each
+/// side's gradient points across the dip and each side's 2 s lookahead, across the ridge, lowers
+/// T — the box policy rocks on the spot, as NeuroHJR-T did on a learned T (goal-cluster).
+struct Ridge;
+
+impl hjr::TimeField for Ridge {
+    fn time(&self, p: neurohjr::Point) -> f64 {
+        let v = p[1] - p[0];
+        30.0 - 0.2 * (p[0] + p[1]) - 0.3 * v.abs() + 0.8 * v.abs().min(0.25)
+    }
+    fn time_gradient(&self, p: neurohjr::Point) -> Option<neurohjr::Point> {
+        let h = 1e-5;
+        let d = |e: neurohjr::Point| {
+            (self.time([p[0] + e[0], p[1] + e[1]]) - self.time([p[0] - e[0], p[1] - e[1]]))
+                / (2.0 * h)
+        };
+        Some([d([h, 0.0]), d([0.0, h])])
+    }
+}
+
+#[test]
+fn a_hold_across_a_ridge_ends_the_rocking_of_the_plain_policy() {
+    use neurohjr::dynamics::BoxDynamics;
+    use neurohjr::hjr::{PolicySettings, StallGuard, TimeField};
+    let dynamics = BoxDynamics::default();
+    let plain = PolicySettings {
+        lookahead: 2.0,
+        dip_tolerance: 0.5,
+        ..Default::default()
+    };
+    let start = [10.0, 9.9];
+    let drive = |settings: &PolicySettings| {
+        let mut guard = StallGuard::default();
+        let mut p = start;
+        let mut held = 0;
+        for _ in 0..100 {
+            let u = guard
+                .control(&Ridge, p, None, settings, &dynamics, 100)
+                .expect("T is finite");
+            held += usize::from(guard.holding());
+            p = dynamics.step(p, u);
+        }
+        (p, held)
+    };
+    // Without the hold: it rocks between two points 0.14 m apart, 10 s on the spot.
+    let (p, held) = drive(&plain);
+    assert!(
+        (p[0] - start[0]).hypot(p[1] - start[1]) < 0.2 && held == 0,
+        "the plain policy ended at {p:?}"
+    );
+    // With it: across the ridge and down its far side.
+    let (p, held) = drive(&PolicySettings {
+        ridge_hold: true,
+        ..plain
+    });
+    assert!(
+        (p[0] - start[0]).hypot(p[1] - start[1]) > 3.0
+            && Ridge.time(p) < Ridge.time(start) - 1.0
+            && held > 0,
+        "the hold ended at {p:?} (T {:.2} from {:.2}), held {held} steps",
+        Ridge.time(p),
+        Ridge.time(start)
+    );
+}

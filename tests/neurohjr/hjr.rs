@@ -1,7 +1,10 @@
 //! Grid solvers against exact values and against each other.
 
+use neurohjr::dynamics::BoxDynamics;
 use neurohjr::dynamics::chebyshev_time_to_disc;
-use neurohjr::hjr::{self, Grid, Method, SolveSettings, Spatial, Temporal, ValueGrid};
+use neurohjr::hjr::{
+    self, Grid, Method, PolicySettings, SolveSettings, Spatial, Temporal, ValueGrid,
+};
 use neurohjr::scenario::Scenario;
 
 fn errors(s: &Scenario, v: &ValueGrid) -> (f64, f64) {
@@ -266,6 +269,23 @@ fn zero_contour_of_a_disc_lies_on_its_circle() {
     assert!(inf.contour(0.0).is_empty());
 }
 
+/// NeuroHJR-T's box policy without the stall guard: 2 s lookahead, 0.5 s dip tolerance.
+fn lookahead_policy() -> PolicySettings {
+    PolicySettings {
+        lookahead: 2.0,
+        dip_tolerance: 0.5,
+        ..Default::default()
+    }
+}
+
+/// ∇T of a synthetic field by central differences of step `h`.
+fn central_gradient(f: &dyn hjr::TimeField, p: neurohjr::Point, h: f64) -> neurohjr::Point {
+    let d = |e: neurohjr::Point| {
+        (f.time([p[0] + e[0], p[1] + e[1]]) - f.time([p[0] - e[0], p[1] - e[1]])) / (2.0 * h)
+    };
+    [d([h, 0.0]), d([0.0, h])]
+}
+
 /// Chebyshev time to (40, 40), a slight rise away from x = 33 (a learned T is never exactly
 /// level) and a barrier of +50 s over 30 < x < 40, 23 < y < 27: from (33, 22) every way up
 /// climbs the barrier (one step at a time up to its edge) and every other move is slightly
@@ -283,25 +303,14 @@ impl hjr::TimeField for Shelf {
         cheb + 0.01 * (p[0] - 33.0).abs() + bump
     }
     fn time_gradient(&self, p: neurohjr::Point) -> Option<neurohjr::Point> {
-        let h = 1e-4;
-        let d = |e: neurohjr::Point| {
-            (self.time([p[0] + e[0], p[1] + e[1]]) - self.time([p[0] - e[0], p[1] - e[1]]))
-                / (2.0 * h)
-        };
-        Some([d([h, 0.0]), d([0.0, h])])
+        Some(central_gradient(self, p, 1e-4))
     }
 }
 
 #[test]
 fn a_level_walk_leaves_a_shelf_where_the_plain_policy_stops() {
-    use neurohjr::dynamics::BoxDynamics;
-    use neurohjr::hjr::{PolicySettings, StallGuard, TimeField, box_control};
-    let dynamics = BoxDynamics::default();
-    let plain = PolicySettings {
-        lookahead: 2.0,
-        dip_tolerance: 0.5,
-        ..Default::default()
-    };
+    use neurohjr::hjr::{StallGuard, TimeField, box_control};
+    let (dynamics, plain) = (BoxDynamics::default(), lookahead_policy());
     // The plain policy climbs one step at a time to the barrier's edge and stays there: no
     // command lowers T.
     let mut start = [33.0, 22.0];
@@ -392,25 +401,14 @@ impl hjr::TimeField for Ridge {
         30.0 - 0.2 * (p[0] + p[1]) - 0.3 * v.abs() + 0.8 * v.abs().min(0.25)
     }
     fn time_gradient(&self, p: neurohjr::Point) -> Option<neurohjr::Point> {
-        let h = 1e-5;
-        let d = |e: neurohjr::Point| {
-            (self.time([p[0] + e[0], p[1] + e[1]]) - self.time([p[0] - e[0], p[1] - e[1]]))
-                / (2.0 * h)
-        };
-        Some([d([h, 0.0]), d([0.0, h])])
+        Some(central_gradient(self, p, 1e-5))
     }
 }
 
 #[test]
 fn a_hold_across_a_ridge_ends_the_rocking_of_the_plain_policy() {
-    use neurohjr::dynamics::BoxDynamics;
-    use neurohjr::hjr::{PolicySettings, StallGuard, TimeField};
-    let dynamics = BoxDynamics::default();
-    let plain = PolicySettings {
-        lookahead: 2.0,
-        dip_tolerance: 0.5,
-        ..Default::default()
-    };
+    use neurohjr::hjr::{StallGuard, TimeField};
+    let (dynamics, plain) = (BoxDynamics::default(), lookahead_policy());
     let start = [10.0, 9.9];
     let drive = |settings: &PolicySettings| {
         let mut guard = StallGuard::default();

@@ -206,33 +206,12 @@ fn main() -> Result<(), String> {
             verify_k: k as usize,
             ..Default::default()
         };
-        let starts = neurohjr::report::verify_starts(&name, &s, &cfg);
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let chunk = starts.len().div_ceil(threads).max(1);
-        let results: Vec<_> = std::thread::scope(|sc| {
-            let hs: Vec<_> = starts
-                .chunks(chunk)
-                .map(|part| {
-                    let w = &w;
-                    let s = &s;
-                    sc.spawn(move || {
-                        part.iter()
-                            .map(|p| {
-                                let mut c = ReachController::new(
-                                    w.clone(),
-                                    settings(Engage::Start),
-                                    Default::default(),
-                                );
-                                let r = rollout(s, *p, None, &mut c, &RolloutConfig::default());
-                                (*p, r.metrics)
-                            })
-                            .collect::<Vec<_>>()
-                    })
-                })
-                .collect();
-            hs.into_iter()
-                .flat_map(|h| h.join().unwrap_or_default())
-                .collect()
+        let results = neurohjr::report::verify_runs(&name, &s, &cfg, || {
+            Box::new(ReachController::new(
+                w.clone(),
+                settings(Engage::Start),
+                Default::default(),
+            ))
         });
         let reached = results.iter().filter(|r| r.1.reached).count();
         let violated = results.iter().filter(|r| r.1.violated).count();

@@ -21,8 +21,8 @@ pub struct PolicySettings {
     pub dip_tolerance: f64,
     /// With a [`StallGuard`]: where no command lowers T, a move whose T a lookahead on is at most
     /// this above T here counts as level, and the walk takes it rather than stopping, s.
-    /// Default 0 (off: the grid policy stops where nothing lowers T, which on a grid's T is only
-    /// the goal). NeuroHJR-T: 0.1 (docs/method.md).
+    /// Default 0 (off: the plain policy, which stays where nothing lowers T). NeuroHJR-T: 0.1
+    /// (docs/method.md).
     pub level_tolerance: f64,
     /// With a [`StallGuard`]: where the policy rocks on the spot, hold the command across the
     /// ridge of T it rocks on. Default false (the grid policy); NeuroHJR-T: true.
@@ -104,7 +104,7 @@ pub fn box_control(
     }
     // Judged over the lookahead (no further than the goal, T away) first, then over one step
     // where no command lowers T that far ahead (a narrow passage).
-    let far = settings.lookahead.min(here).max(dynamics.dt);
+    let far = horizon(settings, here, dynamics);
     let mut fallback = None;
     for ahead in [far, dynamics.dt] {
         match judge(field, p, here, ahead, check, settings, dynamics) {
@@ -118,6 +118,17 @@ pub fn box_control(
         }
     }
     fallback
+}
+
+/// How far ahead a command is judged first where T here is `here`: the lookahead, no further
+/// than the goal, at least one step, s.
+fn horizon(settings: &PolicySettings, here: f64, dynamics: &BoxDynamics) -> f64 {
+    settings.lookahead.min(here).max(dynamics.dt)
+}
+
+/// Where `u` takes the vehicle from `p` in `t` seconds (unclamped: the candidates are in the box).
+fn along(p: Point, u: Point, t: f64) -> Point {
+    [p[0] + t * u[0], p[1] + t * u[1]]
 }
 
 /// Along the way from `p` to the probe `ahead` seconds on along `u`: T never more than the dip
@@ -135,7 +146,7 @@ fn no_climb(
     ahead <= dynamics.dt
         || (1..steps).all(|k| {
             let t = ahead * k as f64 / steps as f64;
-            field.time([p[0] + t * u[0], p[1] + t * u[1]]) <= here + settings.dip_tolerance
+            field.time(along(p, u, t)) <= here + settings.dip_tolerance
         })
 }
 
@@ -149,13 +160,8 @@ fn judge(
     settings: &PolicySettings,
     dynamics: &BoxDynamics,
 ) -> (Point, bool) {
-    let probe = |u: Point| [p[0] + ahead * u[0], p[1] + ahead * u[1]];
-    let safe = |u: Point| {
-        check.is_none_or(|(known, rd)| {
-            let q = dynamics.step(p, u);
-            segment_unsafe_distance(p, q, known, rd) >= 0.0
-        })
-    };
+    let probe = |u: Point| along(p, u, ahead);
+    let safe = |u: Point| safe_step(p, u, check, dynamics);
     let no_climb = |u: Point| no_climb(field, p, u, here, ahead, settings, dynamics);
     if let Some(g) = field.time_gradient(p) {
         let norm = g[0].abs() + g[1].abs();
@@ -295,7 +301,7 @@ impl StallGuard {
     ) -> Option<Point> {
         let u = box_control(field, p, check, settings, dynamics)?;
         let here = field.time(p);
-        let ahead = settings.lookahead.min(here).max(dynamics.dt);
+        let ahead = horizon(settings, here, dynamics);
         let u = if settings.ridge_hold {
             self.ridge(field, p, u, here, ahead, check, settings, dynamics)
         } else {
@@ -317,7 +323,7 @@ impl StallGuard {
             return Some(u);
         }
         let level = |c: Point| {
-            let v = field.time([p[0] + ahead * c[0], p[1] + ahead * c[1]]);
+            let v = field.time(along(p, c, ahead));
             (v.is_finite()
                 && v <= here + tol
                 && safe_step(p, c, check, dynamics)
@@ -382,7 +388,7 @@ impl StallGuard {
         };
         self.hold = (left > 1).then_some((c, left - 1));
         let lowers = || {
-            field.time([p[0] + ahead * c[0], p[1] + ahead * c[1]]) < here
+            field.time(along(p, c, ahead)) < here
                 && safe_step(p, c, check, dynamics)
                 && no_climb(field, p, c, here, ahead, settings, dynamics)
         };

@@ -330,7 +330,8 @@ pub struct ReachControllerSettings {
     /// The box policy: dead band 0.05 (the grid's), lookahead 2 s with a dip tolerance of
     /// 0.5 s (a learned T has shallow dips that a one-step judgement takes for minima; its
     /// barrier climbs far faster than the tolerance); a level walk where nothing lowers T
-    /// (level within 0.1 s) and a hold across ridges where it rocks ([`crate::hjr::StallGuard`]). Chosen by measurement, docs/method.md.
+    /// (level within 0.1 s) and a hold across ridges where it rocks
+    /// ([`crate::hjr::StallGuard`]). Chosen by measurement, docs/method.md.
     pub policy: crate::hjr::PolicySettings,
     /// With [`Engage::Sensed`]: engage within this clearance of the straight segment, m.
     /// Default 0.3 (NeuroHJR's margin).
@@ -370,7 +371,7 @@ pub struct ReachController {
     /// The last [`STALL_STEPS`] positions, for the stall check.
     recent: std::collections::VecDeque<Point>,
     /// Where nothing lowers T_nn or the policy rocks: the level walk and the hold.
-    walk: crate::hjr::StallGuard,
+    guard: crate::hjr::StallGuard,
 }
 
 /// NeuroHJR-T declares itself stalled when it has stayed within [`STALL_RADIUS`] of where it is
@@ -393,7 +394,7 @@ impl ReachController {
             settings,
             dynamics,
             recent: std::collections::VecDeque::with_capacity(STALL_STEPS + 1),
-            walk: Default::default(),
+            guard: Default::default(),
         }
     }
 }
@@ -404,7 +405,7 @@ impl Controller for ReachController {
     }
     fn reset(&mut self) {
         self.recent.clear();
-        self.walk.reset();
+        self.guard.reset();
     }
     fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
         let p = obs.position;
@@ -426,7 +427,7 @@ impl Controller for ReachController {
             }
         };
         if !engaged {
-            self.walk.reset();
+            self.guard.reset();
             return ControlOutput::simple(
                 straight_control(p, obs.map.goal, &self.dynamics),
                 Mode::Straight,
@@ -434,7 +435,7 @@ impl Controller for ReachController {
         }
         // Where nothing lowers T_nn (a level walk, for at most the stall check's span) or the
         // policy rocks (a hold across the ridge): the stall guard; elsewhere the plain policy.
-        let u = self.walk.control(
+        let u = self.guard.control(
             &self.weights,
             p,
             None,

@@ -709,7 +709,7 @@ pub fn accuracy(name: &str, s: &Scenario, w: &PinnWeights, nodes: usize, clip: f
 
 /// The verification's `cfg.verify_k` uniform safe starts on `s` (outside every unsafe disc and
 /// the goal region), drawn from `cfg.seed` and the world's `name`: the same starts in every run.
-pub fn verify_starts(name: &str, s: &Scenario, cfg: &ReproduceConfig) -> Vec<crate::Point> {
+fn verify_starts(name: &str, s: &Scenario, cfg: &ReproduceConfig) -> Vec<Point> {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ salt(name) ^ 0xabcd);
     let rd = s.unsafe_radius();
     let mut starts = Vec::with_capacity(cfg.verify_k);
@@ -726,6 +726,28 @@ pub fn verify_starts(name: &str, s: &Scenario, cfg: &ReproduceConfig) -> Vec<cra
     starts
 }
 
+/// The verification's rollouts: a controller made by `make` driven from each of the
+/// `cfg.verify_k` uniform safe starts of [`verify`] (the same starts in every run, on all cores
+/// natively), sensor range `cfg.sensor_radius`; each start with its run's metrics, in order.
+/// [`verify`] rolls out a network's own controller; experiments pass their own settings.
+pub fn verify_runs(
+    name: &str,
+    s: &Scenario,
+    cfg: &ReproduceConfig,
+    make: impl Fn() -> Box<dyn Controller + Send> + Sync + Send,
+) -> Vec<(Point, Metrics)> {
+    let starts = verify_starts(name, s, cfg);
+    let metrics = par_map(&starts, |p| {
+        let mut c = make();
+        let rc = RolloutConfig {
+            sensor_range: cfg.sensor_radius,
+            ..Default::default()
+        };
+        rollout(s, *p, None, c.as_mut(), &rc).metrics
+    });
+    starts.into_iter().zip(metrics).collect()
+}
+
 /// Rolls out a network's controller (NeuroHJR or NeuroHJR-T, by its kind) from `k` uniform safe
 /// starts and bounds the violation rate, with its one-step safety check on or off
 /// (`safety_check`; off verifies the network alone).
@@ -736,21 +758,18 @@ pub fn verify(
     cfg: &ReproduceConfig,
     safety_check: bool,
 ) -> VerifyRow {
-    let starts = verify_starts(name, s, cfg);
-    let results = par_map(&starts, |p| {
-        let settings = NeuroHjrSettings {
-            safety_check,
-            switch: cfg.switch,
-            ..NeuroHjrSettings::default()
-        };
-        let mut c = network_controller(w, settings, Engage::default(), Default::default());
-        let rc = RolloutConfig {
-            sensor_range: cfg.sensor_radius,
-            ..Default::default()
-        };
-        let m = rollout(s, *p, None, c.as_mut(), &rc).metrics;
-        (m.violated, m.reached, m.safety_check_steps, m.left_world)
+    let settings = NeuroHjrSettings {
+        safety_check,
+        switch: cfg.switch,
+        ..NeuroHjrSettings::default()
+    };
+    let runs = verify_runs(name, s, cfg, || {
+        network_controller(w, settings, Engage::default(), Default::default())
     });
+    let results: Vec<_> = runs
+        .iter()
+        .map(|(_, m)| (m.violated, m.reached, m.safety_check_steps, m.left_world))
+        .collect();
     let violations = results.iter().filter(|r| r.0).count();
     VerifyRow {
         scenario: name.to_string(),

@@ -9,6 +9,7 @@ mod client;
 mod fields;
 mod heat;
 mod io;
+mod layout;
 mod panels;
 pub mod platform;
 mod plot;
@@ -20,6 +21,7 @@ pub mod web;
 
 pub use client::BackendKind;
 pub use heat::Layer;
+pub use layout::{NARROW_WIDTH, Panels, Side};
 pub use platform::log_line;
 
 use crate::pinn::{PinnWeights, TrainConfig};
@@ -144,6 +146,7 @@ pub struct NeuroHjrApp {
     runs: Runs,
     message: Option<Message>,
     view: view::ViewState,
+    panels: Panels,
     json_text: String,
     io: io::Io,
     meters: Meters,
@@ -315,6 +318,7 @@ impl NeuroHjrApp {
             runs: Runs::default(),
             message,
             view: view::ViewState::default(),
+            panels: Panels::default(),
             json_text,
             io: io::Io::default(),
             meters: Meters {
@@ -797,6 +801,16 @@ impl NeuroHjrApp {
         &mut self.view
     }
 
+    /// Which side panels show.
+    pub fn panels(&self) -> &Panels {
+        &self.panels
+    }
+
+    /// Which side panels show, to change (what the top bar's "Settings" and "Runs" toggle).
+    pub fn panels_mut(&mut self) -> &mut Panels {
+        &mut self.panels
+    }
+
     /// Training progress as the worker reports it.
     pub(super) fn train_view(&self) -> &TrainView {
         &self.train
@@ -912,9 +926,13 @@ impl NeuroHjrApp {
     /// headless tests.
     pub fn show(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
+        let width = ctx.content_rect().width();
+        if self.panels.fit(width) {
+            self.info("a narrow window: the top bar's Settings and Runs show the side panels");
+        }
         panels::top_bar(self, ui);
-        panels::left_panel(self, ui);
-        panels::right_panel(self, ui);
+        panels::left_panel(self, ui, width);
+        panels::right_panel(self, ui, width);
         egui::CentralPanel::default().show(ui, |ui| view::world_view(self, ui, &ctx));
         // What the panels changed goes to the worker at once (not during a drag's preview).
         if !self.view.dragging() {
@@ -928,6 +946,12 @@ impl NeuroHjrApp {
             log_line("ready");
             self.share_url();
         }
+    }
+
+    /// The world view's whole rectangle on screen (points: the world, its margins and the colour
+    /// bar) at the last frame.
+    pub fn view_area(&self) -> Option<egui::Rect> {
+        self.view.area
     }
 
     /// The world rectangle on screen (points) at the last frame: maps [0, W] × [0, H], y up.

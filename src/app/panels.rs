@@ -1,5 +1,6 @@
 //! The side panels: world settings, layers, training, runs, Monte Carlo, import/export.
 
+use super::layout::{Panels, Side};
 use super::view::Tool;
 use super::{Layer, NeuroHjrApp, kind_color, platform, plot};
 use crate::hjr::Method;
@@ -15,7 +16,24 @@ pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
     egui::Panel::top("top").show(ui, |ui| {
         ui.horizontal_wrapped(|ui| {
             ui.heading("NeuroHJR");
-            ui.label("PINN reachability vs grid HJR");
+            if !app.panels().is_narrow() {
+                ui.label("PINN reachability vs grid HJR");
+            }
+            ui.separator();
+            panel_toggle(
+                app,
+                ui,
+                Side::Left,
+                "Settings",
+                "world, layers and training",
+            );
+            panel_toggle(
+                app,
+                ui,
+                Side::Right,
+                "Runs",
+                "runs, Monte Carlo, scenario JSON",
+            );
             ui.separator();
             if ui
                 .button("Copy link")
@@ -88,6 +106,19 @@ pub fn top_bar(app: &mut NeuroHjrApp, ui: &mut Ui) {
     });
 }
 
+/// A top-bar button that shows or hides a side panel.
+fn panel_toggle(app: &mut NeuroHjrApp, ui: &mut Ui, side: Side, label: &str, what: &str) {
+    let shown = app.panels().shown(side);
+    let verb = if shown { "hide" } else { "show" };
+    if ui
+        .selectable_label(shown, label)
+        .on_hover_text(format!("{verb} the panel: {what}"))
+        .clicked()
+    {
+        app.panels_mut().set(side, !shown);
+    }
+}
+
 fn report(app: &mut NeuroHjrApp, r: Result<String, String>) {
     match r {
         Ok(m) => app.info(m),
@@ -95,12 +126,14 @@ fn report(app: &mut NeuroHjrApp, r: Result<String, String>) {
     }
 }
 
-/// World, layers and training.
-pub fn left_panel(app: &mut NeuroHjrApp, ui: &mut Ui) {
-    egui::Panel::left("left")
+/// World, layers and training, in a window `width` points wide.
+pub fn left_panel(app: &mut NeuroHjrApp, ui: &mut Ui, width: f32) {
+    let mut shown = app.panels().shown(Side::Left);
+    let drawn = egui::Panel::left("left")
         .resizable(true)
         .default_size(290.0)
-        .show(ui, |ui| {
+        .max_size(Panels::max_size(width))
+        .show_collapsible(ui, &mut shown, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 world_section(app, ui);
                 ui.separator();
@@ -109,11 +142,15 @@ pub fn left_panel(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 training_section(app, ui);
             });
         });
+    // Dragged shut by its edge, or open again.
+    let panels = app.panels_mut();
+    *panels.flag_mut(Side::Left) = shown;
+    panels.set_rect(Side::Left, drawn.map(|r| r.response.rect));
 }
 
 fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("World");
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.selectable_value(&mut app.view_state_mut().tool, Tool::Move, "Move")
             .on_hover_text(
                 "drag start, goal, obstacles; click empty space to add; right-click deletes",
@@ -142,13 +179,13 @@ fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     {
         app.set_sensor_range(rho);
     }
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label("seed");
         ui.add(egui::DragValue::new(&mut app.settings_mut().seed));
         ui.label("obstacles");
         ui.add(egui::DragValue::new(&mut app.settings_mut().obstacle_count).range(0..=60));
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         if ui.button("Randomise").clicked() {
             let n = app.settings().obstacle_count.min(MAX_OBSTACLES);
             match random_obstacles(
@@ -245,7 +282,7 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         app.settings_mut().set_preset(preset);
         app.set_retrain_steps(preset.retrain_steps());
     }
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label("epochs");
         ui.add(egui::DragValue::new(&mut app.settings_mut().epochs).range(1..=100_000));
         ui.label("lr");
@@ -262,13 +299,13 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             app.settings_mut().lr = lr;
         }
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label("N_c");
         ui.add(egui::DragValue::new(&mut app.settings_mut().n_collocation).range(100..=50_000));
         ui.label("N_b");
         ui.add(egui::DragValue::new(&mut app.settings_mut().n_boundary).range(0..=50_000));
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.checkbox(app.live_retrain_mut().0, "live retrain")
             .on_hover_text(
                 "after every edit, train on from the current weights for this many steps",
@@ -280,7 +317,7 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 .suffix(" steps"),
         );
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         let label = if app.train_view().training {
             "Pause"
         } else {
@@ -407,12 +444,14 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     }
 }
 
-/// Runs, metrics, Monte Carlo, sensor sweep, scenario JSON.
-pub fn right_panel(app: &mut NeuroHjrApp, ui: &mut Ui) {
-    egui::Panel::right("right")
+/// Runs, metrics, Monte Carlo, sensor sweep, scenario JSON, in a window `width` points wide.
+pub fn right_panel(app: &mut NeuroHjrApp, ui: &mut Ui, width: f32) {
+    let mut shown = app.panels().shown(Side::Right);
+    let drawn = egui::Panel::right("right")
         .resizable(true)
         .default_size(330.0)
-        .show(ui, |ui| {
+        .max_size(Panels::max_size(width))
+        .show_collapsible(ui, &mut shown, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 run_section(app, ui);
                 ui.separator();
@@ -421,11 +460,14 @@ pub fn right_panel(app: &mut NeuroHjrApp, ui: &mut Ui) {
                 json_section(app, ui);
             });
         });
+    let panels = app.panels_mut();
+    *panels.flag_mut(Side::Right) = shown;
+    panels.set_rect(Side::Right, drawn.map(|r| r.response.rect));
 }
 
 fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Run");
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         for c in ControllerKind::ALL {
             let mut on = app.run_settings().controllers.contains(&c);
             if ui.checkbox(&mut on, c.name()).changed() {
@@ -438,7 +480,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         }
     });
     let rs = app.run_settings_mut();
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         egui::ComboBox::from_label("grid method")
             .selected_text(rs.hjr_method.name())
             .show_ui(ui, |ui| {
@@ -448,7 +490,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         ui.checkbox(&mut rs.latency_measured, "hold while computing")
             .on_hover_text("measured latency: the vehicle waits while a controller computes");
     });
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         egui::ComboBox::from_label("NeuroHJR switch")
             .selected_text(rs.switch.name())
             .show_ui(ui, |ui| {
@@ -470,7 +512,7 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
          would enter an unsafe disc is replaced by the nearest safe direction (green on the \
          path). Off: the network alone.",
         );
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         if ui.button("Run").clicked() {
             app.run_now();
         }
@@ -494,44 +536,69 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         if ui.button("Rewind").on_hover_text("back to t = 0").clicked() {
             app.runs_state_mut().playhead = 0.0;
         }
-        ui.add(
-            egui::Slider::new(&mut app.runs_state_mut().speed, 0.5..=40.0)
-                .text("speed")
-                .logarithmic(true),
-        );
     });
+    // Its own row: a slider with a label is a group that overflows a wrapped row, not wraps.
+    ui.add(
+        egui::Slider::new(&mut app.runs_state_mut().speed, 0.5..=40.0)
+            .text("playback speed")
+            .logarithmic(true),
+    );
     if !app.runs_state().runs.is_empty() {
         let t = app.runs_state().playhead.min(app.runs_state().end_time());
         ui.label(format!("t = {t:.1} s"));
-        egui::Grid::new("metrics").striped(true).show(ui, |ui| {
-            for h in [
-                "",
-                "reached",
-                "time s",
-                "length m",
-                "clear. m",
-                "coll.",
-                "safety check",
-                "compute s",
-            ] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for (c, rec) in &app.runs_state().runs {
-                let m = &rec.metrics;
-                ui.colored_label(kind_color(*c), c.name());
-                reached_label(ui, m);
-                ui.label(format!("{:.1}", m.time_s));
-                ui.label(format!("{:.1}", m.path_length_m));
-                ui.label(format!("{:.2}", m.min_clearance_m));
-                ui.label(if m.collided { "1" } else { "0" });
-                ui.label(m.safety_check_steps.to_string())
-                    .on_hover_text("steps the safety check replaced");
-                ui.label(format!("{:.3}", m.compute_s));
+        sideways(ui, "metrics", |ui| {
+            egui::Grid::new("metrics").striped(true).show(ui, |ui| {
+                for h in [
+                    "",
+                    "reached",
+                    "time s",
+                    "length m",
+                    "clear. m",
+                    "coll.",
+                    "safety check",
+                    "compute s",
+                ] {
+                    ui.strong(h);
+                }
                 ui.end_row();
-            }
+                for (c, rec) in &app.runs_state().runs {
+                    let m = &rec.metrics;
+                    ui.colored_label(kind_color(*c), run_label(app, *c));
+                    reached_label(ui, m);
+                    ui.label(format!("{:.1}", m.time_s));
+                    ui.label(format!("{:.1}", m.path_length_m));
+                    ui.label(format!("{:.2}", m.min_clearance_m));
+                    ui.label(if m.collided { "1" } else { "0" });
+                    ui.label(m.safety_check_steps.to_string())
+                        .on_hover_text("steps the safety check replaced");
+                    ui.label(format!("{:.3}", m.compute_s));
+                    ui.end_row();
+                }
+            })
         });
     }
+}
+
+/// A controller's name in the tables: a NeuroHJR-T network's run (the learned reach-avoid time)
+/// is `neurohjr-t`, not the controller's CLI name `neurohjr`.
+fn run_label(app: &NeuroHjrApp, c: ControllerKind) -> &'static str {
+    let reach = app
+        .train_view()
+        .weights
+        .as_ref()
+        .is_some_and(|w| w.config.kind == crate::pinn::ValueKind::Reach);
+    if c == ControllerKind::NeuroHjr && reach {
+        "neurohjr-t"
+    } else {
+        c.name()
+    }
+}
+
+/// A table that scrolls sideways in a panel narrower than it.
+fn sideways<R>(ui: &mut Ui, id: &str, add: impl FnOnce(&mut Ui) -> R) {
+    egui::ScrollArea::horizontal().id_salt(id).show(ui, |ui| {
+        add(ui);
+    });
 }
 
 /// "yes" / "no", with a `*` (explained on hover) when the vehicle left the world.
@@ -561,7 +628,7 @@ fn summary(ms: &[&Metrics]) -> (String, String, usize, usize, usize) {
 
 fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
     ui.strong("Monte Carlo (this world)");
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label("runs");
         ui.add(egui::DragValue::new(&mut app.runs_state_mut().mc_runs).range(1..=1000));
         if ui.button("Start").clicked() {
@@ -583,27 +650,29 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
             .filter_map(|r| r.neurohjr.as_ref())
             .collect();
         let hj: Vec<&Metrics> = mc.results.iter().map(|r| &r.hjr).collect();
-        egui::Grid::new("mc").striped(true).show(ui, |ui| {
-            for h in ["", "time s", "length m", "reached", "coll.", "viol."] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for (name, ms) in [
-                (ControllerKind::NeuroHjr.name(), &nn),
-                (ControllerKind::Hjr.name(), &hj),
-            ] {
-                if ms.is_empty() {
-                    continue;
+        sideways(ui, "mc", |ui| {
+            egui::Grid::new("mc").striped(true).show(ui, |ui| {
+                for h in ["", "time s", "length m", "reached", "coll.", "viol."] {
+                    ui.strong(h);
                 }
-                let (t, l, ok, c, v) = summary(ms);
-                ui.label(name);
-                ui.label(t);
-                ui.label(l);
-                ui.label(format!("{ok}/{}", ms.len()));
-                ui.label(c.to_string());
-                ui.label(v.to_string());
                 ui.end_row();
-            }
+                for (name, ms) in [
+                    (run_label(app, ControllerKind::NeuroHjr), &nn),
+                    (ControllerKind::Hjr.name(), &hj),
+                ] {
+                    if ms.is_empty() {
+                        continue;
+                    }
+                    let (t, l, ok, c, v) = summary(ms);
+                    ui.label(name);
+                    ui.label(t);
+                    ui.label(l);
+                    ui.label(format!("{ok}/{}", ms.len()));
+                    ui.label(c.to_string());
+                    ui.label(v.to_string());
+                    ui.end_row();
+                }
+            })
         });
         let mean = |ms: &[&Metrics], f: fn(&Metrics) -> f64| {
             mean_std(
@@ -630,20 +699,22 @@ fn monte_carlo_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         }
     }
     if !app.runs_state().sweep.is_empty() {
-        egui::Grid::new("sweep").striped(true).show(ui, |ui| {
-            for h in ["ρ m", "method", "reached", "time s", "length m"] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for row in &app.runs_state().sweep {
-                let m = &row.metrics;
-                ui.label(format!("{:.0}", row.radius));
-                ui.label(row.kind.name());
-                reached_label(ui, m);
-                ui.label(format!("{:.1}", m.time_s));
-                ui.label(format!("{:.1}", m.path_length_m));
+        sideways(ui, "sweep", |ui| {
+            egui::Grid::new("sweep").striped(true).show(ui, |ui| {
+                for h in ["ρ m", "method", "reached", "time s", "length m"] {
+                    ui.strong(h);
+                }
                 ui.end_row();
-            }
+                for row in &app.runs_state().sweep {
+                    let m = &row.metrics;
+                    ui.label(format!("{:.0}", row.radius));
+                    ui.label(row.kind.name());
+                    reached_label(ui, m);
+                    ui.label(format!("{:.1}", m.time_s));
+                    ui.label(format!("{:.1}", m.path_length_m));
+                    ui.end_row();
+                }
+            })
         });
     }
 }
@@ -663,7 +734,7 @@ fn json_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                     .desired_rows(8)
                     .desired_width(f32::INFINITY),
             );
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 if ui.button("Apply").clicked() {
                     let text = app.json_text_mut().clone();
                     if text.len() > 1024 * 1024 {

@@ -38,6 +38,8 @@ pub struct ViewState {
     drag: Option<Drag>,
     drag_from: Point,
     pub(crate) logged_rect: Option<Rect>,
+    /// The whole view (world and colour bar) at the last frame.
+    pub(crate) area: Option<Rect>,
 }
 
 impl Default for ViewState {
@@ -49,6 +51,7 @@ impl Default for ViewState {
             drag: None,
             drag_from: [0.0, 0.0],
             logged_rect: None,
+            area: None,
         }
     }
 }
@@ -120,6 +123,7 @@ fn fmt_point(p: Point) -> String {
 /// Draws the world and handles its mouse interaction.
 pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
     let avail = ui.available_rect_before_wrap();
+    app.view_state_mut().area = Some(avail);
     let bar_w = 70.0;
     let area = Rect::from_min_max(avail.min, pos2(avail.max.x - bar_w, avail.max.y));
     let resp = ui.allocate_rect(area, Sense::click_and_drag());
@@ -337,14 +341,24 @@ fn marker(painter: &egui::Painter, c: Pos2, radius: f32, colors: [Color32; 2], l
 fn interact(app: &mut NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {
     let pointer = resp.interact_pointer_pos().or(resp.hover_pos());
     let pick = f64::from(8.0 / xf.scale);
-    // Zoom with the wheel around the pointer.
-    if resp.hovered() {
-        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-        if scroll.abs() > 0.1
-            && let Some(p) = pointer
+    // Zoom with the wheel, a pinch or ctrl + wheel (egui's zoom delta) around the pointer, or
+    // around the fingers' centre.
+    if resp.hovered() || resp.is_pointer_button_down_on() {
+        let (scroll, pinch, fingers) = ui.input(|i| {
+            (
+                i.smooth_scroll_delta.y,
+                i.zoom_delta(),
+                i.multi_touch().map(|t| t.center_pos),
+            )
+        });
+        let factor = (scroll * 0.002).exp() * pinch;
+        if factor.is_finite()
+            && factor > 0.0
+            && (factor - 1.0).abs() > 1e-4
+            && let Some(p) = fingers.or(pointer)
         {
             let before = xf.to_world(p);
-            let z = (app.view_state().zoom * (scroll * 0.002).exp()).clamp(0.5, 20.0);
+            let z = (app.view_state().zoom * factor).clamp(0.5, 20.0);
             let scale = xf.scale / app.view_state().zoom * z;
             app.view_state_mut().zoom = z;
             // Keep the world point under the pointer fixed.
@@ -517,6 +531,10 @@ fn colour_bar(app: &NeuroHjrApp, ui: &Ui, rect: Rect) {
 fn legend(ui: &Ui, area: Rect) {
     let painter = ui.painter_at(area);
     let font = FontId::proportional(11.0);
+    // A dark backing, sized to the text once it is laid out, so that the legend reads where it
+    // lies over the world's light heatmap (a view about as wide as it is tall).
+    let backing = painter.add(Shape::Noop);
+    let mut drawn = Rect::NOTHING;
     let mut y = area.top() + 6.0;
     for (m, name) in [
         (Mode::Straight, "straight line"),
@@ -529,13 +547,14 @@ fn legend(ui: &Ui, area: Rect) {
             [p, p + Vec2::new(16.0, 0.0)],
             Stroke::new(3.0, mode_color(m)),
         );
-        painter.text(
+        drawn = drawn.union(painter.text(
             p + Vec2::new(20.0, 0.0),
             Align2::LEFT_CENTER,
             name,
             font.clone(),
             Color32::from_gray(230),
-        );
+        ));
+        drawn = drawn.union(Rect::from_center_size(p, Vec2::splat(10.0)));
         y += 14.0;
     }
     for (k, name) in [
@@ -570,15 +589,19 @@ fn legend(ui: &Ui, area: Rect) {
             }
         }
         let text = name.trim_start_matches(['○', '□', ' ']);
-        painter.text(
+        drawn = drawn.union(painter.text(
             p + Vec2::new(20.0, 0.0),
             Align2::LEFT_CENTER,
             text,
             font.clone(),
             Color32::from_gray(230),
-        );
+        ));
         y += 14.0;
     }
+    painter.set(
+        backing,
+        Shape::rect_filled(drawn.expand(4.0), 3.0, Color32::from_black_alpha(150)),
+    );
 }
 
 fn hover(app: &NeuroHjrApp, ui: &Ui, resp: &egui::Response, xf: Xf) {

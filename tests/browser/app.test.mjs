@@ -318,6 +318,7 @@ try {
   await page3.close();
 
   // fps at a smaller window (software rendering cost grows with the pixel count).
+  const beforeResize = lines.length;
   await page.setViewportSize({ width: 800, height: 600 });
   const resizedAt = lines.length;
   // The second stats line after the resize: the meters cover the last 3 s.
@@ -325,6 +326,17 @@ try {
   const g = small.text.match(/fps=([\d.]+) epochs_per_s=([\d.]+)/);
   results.fps_training_800x600 = Number(g[1]);
   results.epochs_per_s_800x600 = Number(g[2]);
+  // A narrow window (below 900 points) hides the side panels: the world keeps most of the
+  // smaller side instead of the sliver left beside two panels (3.5 px at 800 x 600 before).
+  const viewRe = /^neurohjr: view ([\d.-]+) ([\d.-]+) ([\d.-]+) ([\d.-]+) world/;
+  const narrowView = [...lines.slice(beforeResize)].reverse().find((l) => viewRe.test(l.text));
+  if (!narrowView) fail('800x600: no view line after the resize');
+  const nv = narrowView.text.match(viewRe).slice(1).map(Number);
+  results.narrow_world_800x600_px = nv[2] - nv[0];
+  if (!(nv[2] - nv[0] >= 0.6 * 600) || nv[0] < 0 || nv[2] > 800) fail(`800x600: the world is ${narrowView.text}`);
+  const shotN = path.join(outDir, 'narrow.png');
+  await page.screenshot({ path: shotN });
+  results.screenshot_narrow = checkScreenshot(shotN, 'narrow window');
 
   // NeuroHJR-T in the browser: a shared state with the `reach` preset trains in the worker like
   // the others, its heatmap is T_nn, and the NeuroHJR run drives the learned time's policy. The

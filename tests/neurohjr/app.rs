@@ -1,6 +1,6 @@
 //! The app's state handling without a window: links, storage and their refusals.
 
-use neurohjr::app::{BackendKind, NeuroHjrApp};
+use neurohjr::app::{BackendKind, NARROW_WIDTH, NeuroHjrApp, Side};
 use neurohjr::share::SharedState;
 use neurohjr::sim::{ControllerKind, RunEvent};
 
@@ -67,13 +67,25 @@ struct Harness {
     ctx: egui::Context,
     app: NeuroHjrApp,
     t: f64,
+    /// The window, points.
+    size: egui::Vec2,
 }
 
 impl Harness {
     fn new(app: NeuroHjrApp) -> Self {
+        Self::sized(app, 1400.0, 860.0)
+    }
+
+    /// A window `w` × `h` points.
+    fn sized(app: NeuroHjrApp, w: f32, h: f32) -> Self {
         let ctx = egui::Context::default();
         neurohjr::app::install_fonts(&ctx);
-        let mut h = Self { ctx, app, t: 0.0 };
+        let mut h = Self {
+            ctx,
+            app,
+            t: 0.0,
+            size: egui::vec2(w, h),
+        };
         h.frame(vec![]);
         h.frame(vec![]);
         h
@@ -82,10 +94,7 @@ impl Harness {
     fn frame(&mut self, events: Vec<egui::Event>) {
         self.t += 1.0 / 30.0;
         let input = egui::RawInput {
-            screen_rect: Some(egui::Rect::from_min_size(
-                egui::Pos2::ZERO,
-                egui::vec2(1400.0, 860.0),
-            )),
+            screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, self.size)),
             time: Some(self.t),
             events,
             ..Default::default()
@@ -354,4 +363,154 @@ fn a_selftest_link_cannot_crash_an_ordinary_build() {
         h.frame(Vec::new());
     }
     assert_eq!(h.app.state(), &SharedState::default());
+}
+
+/// The world view's side on screen (points) after the routes of the start came in.
+fn world_side(h: &mut Harness) -> f32 {
+    assert!(frames_until(h, 500, |a| a
+        .runs()
+        .iter()
+        .any(|(k, _)| *k == ControllerKind::Hjr)));
+    h.frame(vec![]);
+    let r = h.app.world_rect().expect("world drawn");
+    assert!(
+        r.left() >= 0.0 && r.right() <= h.size.x && r.top() >= 0.0 && r.bottom() <= h.size.y,
+        "the whole world is on screen: {r:?} in {:?}",
+        h.size
+    );
+    r.width()
+}
+
+/// Every shown side panel lies inside the window, and the world view (with its colour bar)
+/// beside it, not under it.
+fn assert_panels_beside_the_view(h: &Harness) {
+    let window = egui::Rect::from_min_size(egui::Pos2::ZERO, h.size).expand(0.5);
+    let view = h.app.view_area().expect("view drawn");
+    assert!(window.contains_rect(view), "view {view:?} in {window:?}");
+    for side in [Side::Left, Side::Right] {
+        let shown = h.app.panels().shown(side);
+        let r = h.app.panels().rect(side);
+        assert_eq!(shown, r.is_some(), "{side:?}: shown {shown}, drawn {r:?}");
+        if let Some(r) = r {
+            assert!(window.contains_rect(r), "{side:?} {r:?} in {window:?}");
+            let overlap = r.intersect(view);
+            assert!(
+                overlap.width() <= 1.0 || overlap.height() <= 0.0,
+                "{side:?} {r:?} under the view {view:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_world_view_keeps_its_share_of_a_small_window_and_the_panels_give_way() {
+    // Wide windows, a small laptop's included: both panels, and the world at least 30 % of the
+    // width (or 80 % of the height where that is less), the metrics table no wider than its panel.
+    for (w, h) in [
+        (1024.0, 700.0),
+        (1280.0, 800.0),
+        (1366.0, 768.0),
+        (1920.0, 1080.0),
+    ] {
+        let mut hs = Harness::sized(two_obstacles(), w, h);
+        let side = world_side(&mut hs);
+        let p = hs.app.panels();
+        assert!(p.shown(Side::Left) && p.shown(Side::Right) && !p.is_narrow());
+        let want = (0.3 * w).min(0.8 * h);
+        assert!(side >= want, "{w} × {h}: world {side} < {want}");
+        assert_panels_beside_the_view(&hs);
+    }
+    // Narrow windows (a phone, 800 × 600): the panels start hidden and the world takes most of
+    // the smaller side.
+    for (w, h) in [(390.0, 844.0), (800.0, 600.0)] {
+        let mut hs = Harness::sized(two_obstacles(), w, h);
+        let side = world_side(&mut hs);
+        let p = hs.app.panels();
+        assert!(p.is_narrow() && !p.shown(Side::Left) && !p.shown(Side::Right));
+        let want = 0.6 * f32::min(w, h);
+        assert!(side >= want, "{w} × {h}: world {side} < {want}");
+        // One panel at a time: showing the runs hides the settings.
+        hs.app.panels_mut().set(Side::Left, true);
+        hs.frame(vec![]);
+        hs.app.panels_mut().set(Side::Right, true);
+        assert!(!hs.app.panels().shown(Side::Left) && hs.app.panels().shown(Side::Right));
+        // The open panel lies beside the view, inside the window.
+        for _ in 0..30 {
+            hs.frame(vec![]);
+        }
+        assert_panels_beside_the_view(&hs);
+        hs.app.panels_mut().set(Side::Left, true);
+        for _ in 0..30 {
+            hs.frame(vec![]);
+        }
+        assert_panels_beside_the_view(&hs);
+    }
+}
+
+#[test]
+fn a_window_resized_across_the_narrow_width_gets_that_layouts_panels() {
+    let mut p = neurohjr::app::Panels::default();
+    assert!(!p.fit(1300.0), "a wide first frame is no news");
+    assert!(p.shown(Side::Left) && p.shown(Side::Right));
+    // The user's choice stays while the layout does.
+    p.set(Side::Right, false);
+    p.fit(1200.0);
+    assert!(p.shown(Side::Left) && !p.shown(Side::Right));
+    // Across the threshold: the narrow layout's defaults, then one panel at a time.
+    assert!(
+        p.fit(NARROW_WIDTH - 1.0),
+        "the change to narrow is reported"
+    );
+    assert!(!p.fit(NARROW_WIDTH - 2.0), "once");
+    assert!(p.is_narrow() && !p.shown(Side::Left) && !p.shown(Side::Right));
+    p.set(Side::Left, true);
+    p.set(Side::Right, true);
+    assert!(!p.shown(Side::Left) && p.shown(Side::Right));
+    p.fit(NARROW_WIDTH);
+    assert!(!p.is_narrow() && p.shown(Side::Left) && p.shown(Side::Right));
+    // A hostile width is a narrow window, and a panel's limit stays finite and positive.
+    p.fit(f32::NAN);
+    assert!(p.is_narrow());
+    for w in [
+        f32::NAN,
+        -5.0,
+        0.0,
+        390.0,
+        899.0,
+        900.0,
+        4000.0,
+        f32::INFINITY,
+    ] {
+        let m = neurohjr::app::Panels::max_size(w);
+        assert!(m.is_finite() && m > 0.0, "{w}: {m}");
+    }
+    assert!(neurohjr::app::Panels::max_size(1000.0) <= 0.3 * 1000.0);
+}
+
+#[test]
+fn a_pinch_zooms_the_world_around_the_fingers_and_a_hostile_factor_is_ignored() {
+    let mut h = Harness::new(two_obstacles());
+    let at = [30.0, 31.0];
+    let p = h.screen(at);
+    h.frame(vec![egui::Event::PointerMoved(p)]);
+    let before = h.app.world_rect().expect("world drawn").width();
+    // A pinch (or ctrl + wheel) arrives as egui's zoom event.
+    h.frame(vec![egui::Event::Zoom(2.0)]);
+    h.frame(vec![]);
+    let after = h.app.world_rect().expect("world drawn").width();
+    assert!(
+        (after / before - 2.0).abs() < 1e-3,
+        "zoomed ×{}",
+        after / before
+    );
+    // The world point under the pointer stays under it.
+    let q = h.screen(at);
+    assert!((q - p).length() < 1.0, "{p:?} moved to {q:?}");
+    // NaN, infinite or vanishing factors leave the view as it was.
+    for z in [f32::NAN, f32::INFINITY, 0.0, -3.0] {
+        h.frame(vec![egui::Event::Zoom(z)]);
+        h.frame(vec![]);
+        let r = h.app.world_rect().expect("world drawn");
+        assert!((r.width() - after).abs() < 1e-3, "{z}: {r:?}");
+    }
 }

@@ -548,17 +548,31 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
         ui.label(format!("t = {t:.1} s"));
         sideways(ui, "metrics", |ui| {
             egui::Grid::new("metrics").striped(true).show(ui, |ui| {
-                for h in [
-                    "",
-                    "reached",
-                    "time s",
-                    "length m",
-                    "clear. m",
-                    "coll.",
-                    "safety check",
-                    "compute s",
+                // The paper's three figures first (time, length, compute), so that they show
+                // in a narrow panel before the table scrolls sideways.
+                for (h, tip) in [
+                    ("", ""),
+                    (
+                        "reached",
+                        "reached the goal (* : left the world at some step)",
+                    ),
+                    ("time s", "travel time"),
+                    ("length m", "path length"),
+                    (
+                        "compute s",
+                        "wall time spent in the controller over the run",
+                    ),
+                    (
+                        "clear. m",
+                        "smallest distance to an unsafe disc's edge (R_d; negative: entered it)",
+                    ),
+                    ("coll.", "1: the vehicle hit an obstacle"),
+                    ("checked", "steps the safety check replaced"),
                 ] {
-                    ui.strong(h);
+                    let r = ui.strong(h);
+                    if !tip.is_empty() {
+                        r.on_hover_text(tip);
+                    }
                 }
                 ui.end_row();
                 for (c, rec) in &app.runs_state().runs {
@@ -567,11 +581,11 @@ fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
                     reached_label(ui, m);
                     ui.label(format!("{:.1}", m.time_s));
                     ui.label(format!("{:.1}", m.path_length_m));
+                    ui.label(format!("{:.3}", m.compute_s));
                     ui.label(format!("{:.2}", m.min_clearance_m));
                     ui.label(if m.collided { "1" } else { "0" });
                     ui.label(m.safety_check_steps.to_string())
                         .on_hover_text("steps the safety check replaced");
-                    ui.label(format!("{:.3}", m.compute_s));
                     ui.end_row();
                 }
             })

@@ -25,9 +25,9 @@ pub enum Side {
 /// Which side panels show, fitted to the window's width.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Panels {
-    left: bool,
-    right: bool,
-    /// Where each panel was drawn at the last frame (`None`: hidden).
+    /// Whether each side shows, by [`Side`].
+    shown: [bool; 2],
+    /// Where each side was drawn at the last frame (`None`: hidden).
     rects: [Option<egui::Rect>; 2],
     /// The layout the flags were last set for (`None`: no frame yet).
     narrow: Option<bool>,
@@ -36,12 +36,16 @@ pub struct Panels {
 impl Default for Panels {
     fn default() -> Self {
         Self {
-            left: true,
-            right: true,
+            shown: [true; 2],
             rects: [None; 2],
             narrow: None,
         }
     }
+}
+
+/// Whether a window `width` points wide is narrow (NaN: yes).
+fn is_narrow_width(width: f32) -> bool {
+    width.is_nan() || width < NARROW_WIDTH
 }
 
 impl Panels {
@@ -50,13 +54,12 @@ impl Panels {
     /// defaults: both panels when wide, none when narrow. The user's choices in between stay.
     /// Returns whether the layout changed to narrow at this call.
     pub fn fit(&mut self, width: f32) -> bool {
-        let narrow = width.is_nan() || width < NARROW_WIDTH;
+        let narrow = is_narrow_width(width);
         if self.narrow == Some(narrow) {
             return false;
         }
         self.narrow = Some(narrow);
-        self.left = !narrow;
-        self.right = !narrow;
+        self.shown = [!narrow; 2];
         narrow
     }
 
@@ -67,27 +70,15 @@ impl Panels {
 
     /// Whether `side` shows.
     pub fn shown(&self, side: Side) -> bool {
-        match side {
-            Side::Left => self.left,
-            Side::Right => self.right,
-        }
+        self.shown[side as usize]
     }
 
     /// Shows or hides `side`; in a narrow window showing one hides the other.
     pub fn set(&mut self, side: Side, shown: bool) {
         if shown && self.is_narrow() {
-            self.left = false;
-            self.right = false;
+            self.shown = [false; 2];
         }
-        *self.flag_mut(side) = shown;
-    }
-
-    /// The flag of `side`, for a panel that can close itself (dragged shut by its edge).
-    pub fn flag_mut(&mut self, side: Side) -> &mut bool {
-        match side {
-            Side::Left => &mut self.left,
-            Side::Right => &mut self.right,
-        }
+        self.shown[side as usize] = shown;
     }
 
     /// Where `side` was drawn at the last frame, the part of it egui reserved (`None`: hidden).
@@ -95,8 +86,10 @@ impl Panels {
         self.rects[side as usize]
     }
 
-    /// Records where `side` was drawn.
-    pub(crate) fn set_rect(&mut self, side: Side, rect: Option<egui::Rect>) {
+    /// Records a frame of `side`: whether it shows now (its edge can drag it shut or open, so
+    /// the panel's answer, not only [`Self::set`]) and where it was drawn.
+    pub(crate) fn record(&mut self, side: Side, shown: bool, rect: Option<egui::Rect>) {
+        self.shown[side as usize] = shown;
         self.rects[side as usize] = rect;
     }
 
@@ -108,7 +101,7 @@ impl Panels {
         } else {
             0.0
         };
-        if width >= NARROW_WIDTH {
+        if !is_narrow_width(width) {
             (width * WIDE_PANEL_SHARE).max(220.0)
         } else {
             (width * NARROW_PANEL_SHARE).clamp(120.0, NARROW_PANEL_MAX)

@@ -128,24 +128,39 @@ fn report(app: &mut NeuroHjrApp, r: Result<String, String>) {
 
 /// World, layers and training, in a window `width` points wide.
 pub fn left_panel(app: &mut NeuroHjrApp, ui: &mut Ui, width: f32) {
-    let mut shown = app.panels().shown(Side::Left);
-    let drawn = egui::Panel::left("left")
+    side_panel(app, ui, Side::Left, width, |app, ui| {
+        world_section(app, ui);
+        ui.separator();
+        layer_section(app, ui);
+        ui.separator();
+        training_section(app, ui);
+    });
+}
+
+/// One side panel: resizable, at most [`Panels::max_size`] wide, shown or hidden by
+/// [`Panels`], its contents scrolling; records whether it shows (its edge can drag it shut) and
+/// where it was drawn.
+fn side_panel(
+    app: &mut NeuroHjrApp,
+    ui: &mut Ui,
+    side: Side,
+    width: f32,
+    add: impl FnOnce(&mut NeuroHjrApp, &mut Ui),
+) {
+    let (panel, default) = match side {
+        Side::Left => (egui::Panel::left("left"), 290.0),
+        Side::Right => (egui::Panel::right("right"), 330.0),
+    };
+    let mut shown = app.panels().shown(side);
+    let drawn = panel
         .resizable(true)
-        .default_size(290.0)
+        .default_size(default)
         .max_size(Panels::max_size(width))
         .show_collapsible(ui, &mut shown, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
-                world_section(app, ui);
-                ui.separator();
-                layer_section(app, ui);
-                ui.separator();
-                training_section(app, ui);
-            });
+            egui::ScrollArea::vertical().show(ui, |ui| add(app, ui));
         });
-    // Dragged shut by its edge, or open again.
-    let panels = app.panels_mut();
-    *panels.flag_mut(Side::Left) = shown;
-    panels.set_rect(Side::Left, drawn.map(|r| r.response.rect));
+    app.panels_mut()
+        .record(side, shown, drawn.map(|r| r.response.rect));
 }
 
 fn world_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
@@ -446,23 +461,13 @@ fn training_section(app: &mut NeuroHjrApp, ui: &mut Ui) {
 
 /// Runs, metrics, Monte Carlo, sensor sweep, scenario JSON, in a window `width` points wide.
 pub fn right_panel(app: &mut NeuroHjrApp, ui: &mut Ui, width: f32) {
-    let mut shown = app.panels().shown(Side::Right);
-    let drawn = egui::Panel::right("right")
-        .resizable(true)
-        .default_size(330.0)
-        .max_size(Panels::max_size(width))
-        .show_collapsible(ui, &mut shown, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
-                run_section(app, ui);
-                ui.separator();
-                monte_carlo_section(app, ui);
-                ui.separator();
-                json_section(app, ui);
-            });
-        });
-    let panels = app.panels_mut();
-    *panels.flag_mut(Side::Right) = shown;
-    panels.set_rect(Side::Right, drawn.map(|r| r.response.rect));
+    side_panel(app, ui, Side::Right, width, |app, ui| {
+        run_section(app, ui);
+        ui.separator();
+        monte_carlo_section(app, ui);
+        ui.separator();
+        json_section(app, ui);
+    });
 }
 
 fn run_section(app: &mut NeuroHjrApp, ui: &mut Ui) {

@@ -1,6 +1,7 @@
-//! Level-set solver of the reach-avoid HJ PDE φ_τ + u_max(|φ_x| + |φ_y|) = 0, φ ← max(φ, −l):
-//! Lax-Friedrichs Hamiltonian, ENO2/WENO5 upwind derivatives, TVD-RK2/3, CFL step. T(x) is the
-//! first time the zero level set reaches x.
+//! Level-set solver of the reach-avoid HJ PDE φ_τ + u_max(|φ_x| + |φ_y|) = 0, φ ← max(φ, −l)
+//! after each step, with walls (no motion) deep inside the unsafe discs: Lax-Friedrichs
+//! Hamiltonian, ENO2/WENO5 upwind derivatives, TVD-RK2/3, CFL step. T(x) is the first time the
+//! zero level set reaches x.
 
 use super::sweep::DIRS;
 use super::{Flux, Setup, SolveSettings, Spatial, Temporal, ValueGrid};
@@ -9,6 +10,25 @@ use crate::scenario::Scenario;
 
 /// Ghost cells on each side (WENO5 needs three).
 const GHOST: usize = 3;
+
+/// Nodes deeper inside an unsafe disc than this many cells, nodes inside two or more discs, and
+/// the edge nodes inside a disc that overhangs the world's edge are wall nodes ([`Field::wall`]);
+/// the shallower rim keeps the obstacle clamp φ ≥ −l, which
+/// carries the disc's edge between nodes. Measured (docs/method.md, "Walls inside the discs"):
+/// 1 and 1.5 cells cost accuracy beside every disc (the wall's staircase), 2.5 and 3 let the
+/// front creep through the `wall` world at 121 nodes or spike beside single discs.
+const CORE_DEPTH: f64 = 2.0;
+
+/// How a node's rate is computed.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Scheme {
+    /// WENO5 derivatives (the default).
+    Weno5,
+    /// ENO2 derivatives (`Spatial::Eno2`).
+    Eno2,
+    /// A wall node: no rate (0).
+    Wall,
+}
 
 /// How a TVD-RK stage combines the step's start φ, the stage's input p and its rate L(p).
 #[derive(Clone, Copy)]
@@ -34,11 +54,20 @@ struct Field {
     flux: Flux,
     /// Time step, s.
     dt: f64,
-    /// Per padded node: updated with ENO2 — every node with `Spatial::Eno2`; with WENO5 the
-    /// nodes inside an unsafe disc or a barrier, where WENO5 against the obstacle clamp's kinks
-    /// is not monotone enough and lets the front creep through a wall of overlapping discs
-    /// (measured, and the wider and narrower zones tried: docs/method.md, "The level set").
-    eno2: Vec<bool>,
+    /// Per padded node, how its rate is computed: [`Scheme`].
+    scheme: Vec<Scheme>,
+    /// Per padded node: a wall node ([`CORE_DEPTH`]). Its value is never evolved: before every
+    /// stage it is filled from the free side along each axis, rising into the wall like the
+    /// ghost cells at the world's edge ([`Field::fill_walls`]), so the front cannot enter —
+    /// the vehicle may not move there, a state constraint — and the value beside a wall stays
+    /// a time to go. With the clamp alone the disc's inside holds φ = −l, the depth, which a
+    /// node behind the disc reads as nearly reached: WENO5 against that let the front creep
+    /// through a wall of overlapping discs, and ENO2 inside the discs (the fix before this one)
+    /// cost accuracy beside every disc.
+    wall: Vec<bool>,
+    /// The wall runs along rows and along columns ([`WallRun`]); both empty without walls.
+    runs_x: Vec<WallRun>,
+    runs_y: Vec<WallRun>,
     /// The CPU has AVX: [`rate_run`] takes the AVX build of its loop.
     wide: bool,
 }
@@ -79,63 +108,193 @@ impl Field {
         debug_assert_eq!(p.len(), pw * ph);
     }
 
+    /// Fills the wall nodes of `p` (the field the x-stencils read) along rows and, where there
+    /// are walls, those of `py` (the same field for the y-stencils, written beside `p` by
+    /// [`Field::stage`]) along columns; then the ghost cells of both. Each run of wall nodes
+    /// between two free nodes is filled half from each end, from the end's value rising by its
+    /// last difference per cell, never below it (the ghost rule): from outside, a wall looks
+    /// like the world's edge, so no stencil reads across it.
+    fn fill_walls(&self, p: &mut [f64], py: Option<&mut [f64]>) {
+        for r in &self.runs_x {
+            r.fill(p);
+        }
+        self.fill_ghosts(p);
+        if let Some(py) = py {
+            for r in &self.runs_y {
+                r.fill(py);
+            }
+            self.fill_ghosts(py);
+        }
+    }
+
     /// One TVD-RK stage: at the interior nodes of the padded field `p` (ghosts already
     /// filled), the right-hand side L(p) = −Ĥ(p⁻, p⁺), then `out` = `kind`'s combination of `phi`
     /// (the step's start), `p` and dt·L, clamped from below by the obstacle term `obst`. Only
     /// the interior of `out` is written (its ghosts are filled afterwards). Rows are independent,
     /// so natively they are split over the cores, one parallel section a stage.
-    fn stage(&self, p: &[f64], phi: &[f64], obst: &[f64], kind: Stage, out: &mut [f64]) {
+    #[allow(clippy::too_many_arguments)]
+    fn stage(
+        &self,
+        p: &[f64],
+        py: &[f64],
+        phi: &[f64],
+        obst: Option<&[f64]>,
+        kind: Stage,
+        out: &mut [f64],
+        out_y: Option<&mut [f64]>,
+    ) {
         let (pw, nx, ny) = (self.pw, self.nx, self.ny);
         let ih = (1.0 / self.hx, 1.0 / self.hy);
-        let (u, flux, wide, dt, eno2) = (self.u_max, self.flux, self.wide, self.dt, &self.eno2);
-        for_rows(out, pw, |jp, row| {
+        let (u, flux, wide, dt) = (self.u_max, self.flux, self.wide, self.dt);
+        let scheme = &self.scheme;
+        for_rows(out, out_y, pw, |jp, row| {
             if !(GHOST..GHOST + ny).contains(&jp) {
                 return;
             }
             let base = jp * pw;
-            // −Ĥ into the row's interior, over runs of nodes of one scheme (ENO2 inside
-            // obstacles), one loop per scheme, so that each is branch-free over its run and
-            // vectorises.
+            // −Ĥ into the row's interior, over runs of nodes of one scheme, one loop per scheme,
+            // so that each is branch-free over its run and vectorises; wall nodes get rate 0
+            // (their values are filled, never evolved).
             let mut i = GHOST;
             while i < GHOST + nx {
-                let eno = eno2[base + i];
+                let kind = scheme[base + i];
                 let mut end = i + 1;
-                while end < GHOST + nx && eno2[base + end] == eno {
+                while end < GHOST + nx && scheme[base + end] == kind {
                     end += 1;
+                }
+                if kind == Scheme::Wall {
+                    row[i..end].fill(0.0);
+                    i = end;
+                    continue;
                 }
                 let r = Run {
                     p,
+                    py,
                     ih,
                     base,
                     pw,
                     cols: (i, end),
                     u,
-                    weno: !eno,
+                    weno: kind == Scheme::Weno5,
                     flux,
                 };
                 rate_run(wide, r, row);
                 i = end;
             }
             let k0 = base + GHOST;
-            let (phi, p, obst) = (&phi[k0..][..nx], &p[k0..][..nx], &obst[k0..][..nx]);
+            let (phi, p) = (&phi[k0..][..nx], &p[k0..][..nx]);
             let row = &mut row[GHOST..][..nx];
             for (n, v) in row.iter_mut().enumerate() {
-                let next = match kind {
+                *v = match kind {
                     Stage::Euler => p[n] + dt * *v,
                     Stage::Blend(a, b) => a * phi[n] + b * (p[n] + dt * *v),
                     Stage::Third => phi[n] / 3.0 + 2.0 / 3.0 * (p[n] + dt * *v),
                 };
-                *v = if next < obst[n] { obst[n] } else { next };
+            }
+            if let Some(obst) = obst {
+                for (v, &o) in row.iter_mut().zip(&obst[k0..][..nx]) {
+                    if *v < o {
+                        *v = o;
+                    }
+                }
             }
         });
+    }
+}
+
+/// A run of wall nodes along one axis of the padded field: `len` nodes from padded index
+/// `first`, `stride` apart (1 along a row, the padded width along a column), and the free node
+/// that ends it on each side, if the world has one there, with the node behind that end (if it
+/// is a free node of the world too).
+struct WallRun {
+    first: usize,
+    len: usize,
+    stride: usize,
+    left: Option<(usize, Option<usize>)>,
+    right: Option<(usize, Option<usize>)>,
+}
+
+impl WallRun {
+    /// Every wall run along the lines of `wall` (padded flags) of `count` lines of `n` nodes;
+    /// `at(line, m)` is the padded index of the m-th node of a line.
+    fn find(
+        wall: &[bool],
+        count: usize,
+        n: usize,
+        stride: usize,
+        at: impl Fn(usize, usize) -> usize,
+    ) -> Vec<WallRun> {
+        let mut runs = Vec::new();
+        for line in 0..count {
+            let free = |m: usize| (m < n && !wall[at(line, m)]).then(|| at(line, m));
+            let mut m = 0;
+            while m < n {
+                if !wall[at(line, m)] {
+                    m += 1;
+                    continue;
+                }
+                let s = m;
+                while m < n && wall[at(line, m)] {
+                    m += 1;
+                }
+                let left = s
+                    .checked_sub(1)
+                    .map(|a| (at(line, a), a.checked_sub(1).and_then(free)));
+                let right = (m < n).then(|| (at(line, m), free(m + 1)));
+                runs.push(WallRun {
+                    first: at(line, s),
+                    len: m - s,
+                    stride,
+                    left,
+                    right,
+                });
+            }
+        }
+        runs
+    }
+
+    /// Fills the run in `p` from its free ends (see [`Field::fill_walls`]).
+    fn fill(&self, p: &mut [f64]) {
+        let (k0, n, st) = (self.first, self.len, self.stride);
+        // An end's value and its rise per cell into the wall (0 without a free node behind it).
+        let end = |(at, behind): (usize, Option<usize>)| {
+            let a = p[at];
+            (a, behind.map_or(0.0, |b| (a - p[b]).abs()))
+        };
+        let (left, right) = (self.left.map(end), self.right.map(end));
+        let split = match (left, right) {
+            (Some(_), Some(_)) => n.div_ceil(2),
+            (Some(_), None) => n,
+            (None, Some(_)) => 0,
+            (None, None) => {
+                // A whole line inside obstacles: no free node's stencil on this axis reads it;
+                // any finite value keeps the wall nodes' own rates finite.
+                for q in 0..n {
+                    p[k0 + q * st] = 1e9;
+                }
+                return;
+            }
+        };
+        if let Some((a, rise)) = left {
+            for q in 0..split {
+                p[k0 + q * st] = a + (q + 1) as f64 * rise;
+            }
+        }
+        if let Some((a, rise)) = right {
+            for q in split..n {
+                p[k0 + q * st] = a + (n - q) as f64 * rise;
+            }
+        }
     }
 }
 
 /// One run of nodes of one scheme in a padded row: what [`rate_row`] reads.
 #[derive(Clone, Copy)]
 struct Run<'a> {
-    /// The padded field (ghosts filled).
+    /// The padded field the x-stencils read (ghosts and walls filled along rows).
     p: &'a [f64],
+    /// The same field for the y-stencils (walls filled along columns).
+    py: &'a [f64],
     /// Inverse spacings 1/hx, 1/hy.
     ih: (f64, f64),
     /// Padded index of the row's first column, and the padded width.
@@ -188,6 +347,7 @@ fn rate_run_plain(r: Run<'_>, row: &mut [f64]) {
 fn rate_row<const WENO: bool, const LF: bool>(r: Run<'_>, row: &mut [f64]) {
     let Run {
         p,
+        py,
         ih: (ihx, ihy),
         base,
         pw,
@@ -206,12 +366,12 @@ fn rate_row<const WENO: bool, const LF: bool>(r: Run<'_>, row: &mut [f64]) {
         &p[k0..][..n],
     );
     let (x4, x5, x6) = (&p[k0 + 1..][..n], &p[k0 + 2..][..n], &p[k0 + 3..][..n]);
-    let (y0, y1) = (&p[k0 - 3 * pw..][..n], &p[k0 - 2 * pw..][..n]);
-    let (y2, y3) = (&p[k0 - pw..][..n], &p[k0..][..n]);
+    let (y0, y1) = (&py[k0 - 3 * pw..][..n], &py[k0 - 2 * pw..][..n]);
+    let (y2, y3) = (&py[k0 - pw..][..n], &py[k0..][..n]);
     let (y4, y5, y6) = (
-        &p[k0 + pw..][..n],
-        &p[k0 + 2 * pw..][..n],
-        &p[k0 + 3 * pw..][..n],
+        &py[k0 + pw..][..n],
+        &py[k0 + 2 * pw..][..n],
+        &py[k0 + 3 * pw..][..n],
     );
     let out = &mut row[run.0..run.1];
     for t in 0..n {
@@ -245,14 +405,39 @@ fn rate_row<const WENO: bool, const LF: bool>(r: Run<'_>, row: &mut [f64]) {
 }
 
 /// Runs `f(row index, row)` on every `width`-long row of `data`, a few rows a task on all cores
-/// natively, in order in wasm32 ([`crate::par::for_each_mut`]). Each row is written by one call
-/// only, so the result does not depend on the split.
-fn for_rows(data: &mut [f64], width: usize, f: impl Fn(usize, &mut [f64]) + Sync + Send) {
+/// natively, in order in wasm32 ([`crate::par::for_each_mut`]), and copies each row into the
+/// same row of `mirror` if given (in the same task, so the copy costs no serial pass). Each row
+/// is written by one call only, so the result does not depend on the split.
+fn for_rows(
+    data: &mut [f64],
+    mirror: Option<&mut [f64]>,
+    width: usize,
+    f: impl Fn(usize, &mut [f64]) + Sync + Send,
+) {
     const ROWS: usize = 8;
-    let mut blocks: Vec<(usize, &mut [f64])> = data.chunks_mut(width * ROWS).enumerate().collect();
-    crate::par::for_each_mut(&mut blocks, |(b, block)| {
+    let mut spare = Vec::new();
+    let mirror = match mirror {
+        Some(m) => m,
+        None => &mut spare[..],
+    };
+    let copy = !mirror.is_empty();
+    let mut blocks: Vec<(usize, &mut [f64], &mut [f64])> = data
+        .chunks_mut(width * ROWS)
+        .zip(
+            mirror
+                .chunks_mut(width * ROWS)
+                .map(Some)
+                .chain(std::iter::repeat_with(|| None)),
+        )
+        .enumerate()
+        .map(|(b, (block, m))| (b, block, m.unwrap_or_default()))
+        .collect();
+    crate::par::for_each_mut(&mut blocks, |(b, block, m)| {
         for (r, row) in block.chunks_mut(width).enumerate() {
             f(*b * ROWS + r, row);
+            if copy {
+                m[r * width..][..width].copy_from_slice(row);
+            }
         }
     });
 }
@@ -327,7 +512,10 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         u_max: settings.u_max,
         flux: settings.flux,
         dt: settings.cfl / (settings.u_max / g.hx + settings.u_max / g.hy),
-        eno2: vec![false; pw * ph],
+        scheme: vec![Scheme::Weno5; pw * ph],
+        wall: vec![false; pw * ph],
+        runs_x: Vec::new(),
+        runs_y: Vec::new(),
         wide: crate::par::avx_detected(),
     };
     let rd = s.unsafe_radius();
@@ -340,21 +528,42 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             let p = g.node(i, j);
             let k = f.pidx(i, j);
             let l = unsafe_distance(p, &s.obstacles, rd);
-            // Inside an unsafe disc the clamp is at least a fifth of a cell: a node just inside
-            // the edge has −l ≈ 0, and a barrier that low lets the non-monotone WENO/RK update
-            // carry the front across thin walls. Higher barriers distort the value beside every
-            // obstacle (measured against the 361-node sweep: mean |ΔT| 0.09 s at two cells,
-            // 0.05 s at a fifth, like hj_reachability's 0.047 s).
-            obst[k] = if l < 0.0 { (-l).max(0.1 * barrier) } else { -l };
+            obst[k] = -l;
             // The implicit target function: the Chebyshev distance to the goal disc outside it
             // (the natural one for box control, |∇φ₀|₁ = 1), the Euclidean depth inside.
-            let g = goal_distance(p, s);
-            let phi0 = if g > 0.0 {
+            let gd = goal_distance(p, s);
+            let phi0 = if gd > 0.0 {
                 chebyshev_time_to_disc(p, s.goal, s.goal_radius, 1.0)
             } else {
-                g
+                gd
             };
             phi[k] = phi0.max(-l);
+            // Walls: deep inside a disc, inside two (a lens, however shallow: the saddle between
+            // two discs is where the front crept through), or inside a disc that overhangs the
+            // world's edge and on that edge's line of nodes (the same saddle between the disc and
+            // the edge: with Godunov flux the front crept along it on scenario-2, 2.1 s early;
+            // walls two cells deep from the edge cost accuracy there instead, max |ΔT| 0.82 s
+            // against 0.37 s on scenario-1 at 181 nodes).
+            let h = g.hx.max(g.hy);
+            let (mut count, mut overhang) = (0, false);
+            for c in &s.obstacles {
+                if (p[0] - c[0]).hypot(p[1] - c[1]) < rd {
+                    count += 1;
+                    // Per edge: the disc crosses it and the node is on it.
+                    let near = |centre: f64, at: f64, edge: f64| {
+                        (centre - edge).abs() < rd && (at - edge).abs() < 0.5 * h
+                    };
+                    overhang |= near(c[0], p[0], 0.0)
+                        || near(c[0], p[0], s.world[0])
+                        || near(c[1], p[1], 0.0)
+                        || near(c[1], p[1], s.world[1]);
+                }
+            }
+            if l < 0.0 && (-l > CORE_DEPTH * h || count >= 2 || overhang) {
+                f.wall[k] = true;
+                // Never reached, never clamped to (the fill sets the value).
+                obst[k] = f64::INFINITY;
+            }
         }
     }
     // Thin features: where the move between two safe nodes crosses an unsafe disc (touching
@@ -386,9 +595,12 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             }
         }
     }
-    // ENO2 everywhere, or (WENO5) at the obstacle nodes: inside an unsafe disc, or a barrier.
-    for (e, o) in f.eno2.iter_mut().zip(&obst) {
-        *e = settings.spatial == Spatial::Eno2 || *o > 0.0;
+    for (c, &w) in f.scheme.iter_mut().zip(&f.wall) {
+        *c = match (w, settings.spatial) {
+            (true, _) => Scheme::Wall,
+            (false, Spatial::Eno2) => Scheme::Eno2,
+            (false, Spatial::Weno5) => Scheme::Weno5,
+        };
     }
     let mut t = setup.init.clone();
     for (k, v) in t.iter_mut().enumerate() {
@@ -402,24 +614,56 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
     let mut s1 = vec![0.0; pw * ph];
     let mut s2 = vec![0.0; pw * ph];
     let mut s3 = vec![0.0; pw * ph];
+    // With walls, each stage's field has a copy for the y-stencils (walls filled along
+    // columns); without, the y-stencils read the field itself.
+    f.runs_x = WallRun::find(&f.wall, ny, nx, 1, |j, i| f.pidx(i, j));
+    f.runs_y = WallRun::find(&f.wall, nx, ny, pw, |i, j| f.pidx(i, j));
+    let walls = !f.runs_x.is_empty();
+    let copy = |on: bool| if on { vec![0.0; pw * ph] } else { Vec::new() };
+    let (mut phi_y, mut s1_y, mut s2_y) = (copy(walls), copy(walls), copy(walls));
+    if walls {
+        phi_y.copy_from_slice(&phi);
+    }
+    // The field the y-stencils read: its copy, or itself.
+    fn y<'a>(copy: &'a [f64], field: &'a [f64]) -> &'a [f64] {
+        if copy.is_empty() { field } else { copy }
+    }
+    fn some(v: &mut [f64]) -> Option<&mut [f64]> {
+        (!v.is_empty()).then_some(v)
+    }
     let mut tau = 0.0;
     let mut last_change = 0.0;
     let mut work = 0u64;
     let interior = (nx * ny) as u64;
     while tau < settings.max_time && tau - last_change <= patience {
-        f.fill_ghosts(&mut phi);
-        f.stage(&phi, &phi, &obst, Stage::Euler, &mut s1);
-        f.fill_ghosts(&mut s1);
+        // The obstacle clamp after the step's last stage only, as hj_reachability's value
+        // postprocessor (clamping every stage as well: mean |ΔT| beside the discs within 2 %,
+        // the `wall` world's max 0.89 s against 0.49 s at 181 nodes).
+        let last = Some(obst.as_slice());
+        f.fill_walls(&mut phi, some(&mut phi_y));
+        f.stage(
+            &phi,
+            y(&phi_y, &phi),
+            &phi,
+            None,
+            Stage::Euler,
+            &mut s1,
+            some(&mut s1_y),
+        );
+        f.fill_walls(&mut s1, some(&mut s1_y));
         let next = match settings.temporal {
             Temporal::Rk2 => {
-                f.stage(&s1, &phi, &obst, Stage::Blend(0.5, 0.5), &mut s2);
+                let s1y = y(&s1_y, &s1);
+                f.stage(&s1, s1y, &phi, last, Stage::Blend(0.5, 0.5), &mut s2, None);
                 work += 2 * interior;
                 &s2
             }
             Temporal::Rk3 => {
-                f.stage(&s1, &phi, &obst, Stage::Blend(0.75, 0.25), &mut s2);
-                f.fill_ghosts(&mut s2);
-                f.stage(&s2, &phi, &obst, Stage::Third, &mut s3);
+                let s1y = y(&s1_y, &s1);
+                let blend = Stage::Blend(0.75, 0.25);
+                f.stage(&s1, s1y, &phi, None, blend, &mut s2, some(&mut s2_y));
+                f.fill_walls(&mut s2, some(&mut s2_y));
+                f.stage(&s2, y(&s2_y, &s2), &phi, last, Stage::Third, &mut s3, None);
                 work += 3 * interior;
                 &s3
             }
@@ -437,6 +681,9 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
                     last_change = tau + dt;
                 }
                 phi[k] = new;
+                if walls {
+                    phi_y[k] = new;
+                }
             }
         }
         tau += dt;
@@ -463,6 +710,7 @@ mod tests {
         let (pw, ph) = (40, 12);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let p: Vec<f64> = (0..pw * ph).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let py: Vec<f64> = (0..pw * ph).map(|_| rng.random_range(-3.0..3.0)).collect();
         let base = 5 * pw;
         for weno in [true, false] {
             for flux in [Flux::LaxFriedrichs, Flux::Godunov] {
@@ -472,6 +720,7 @@ mod tests {
                     let ih = (4.0, 1.0 / 0.3);
                     let r = Run {
                         p: &p,
+                        py: &py,
                         ih,
                         base,
                         pw,
@@ -485,6 +734,101 @@ mod tests {
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     assert_eq!(bits(&plain), bits(&wide), "weno {weno} {flux:?} {run:?}");
                     assert!(plain[run.0..run.1].iter().all(|v| v.is_finite()));
+                }
+            }
+        }
+    }
+
+    /// A field of `nx` × `ny` interior nodes with the given wall flags (padded), its runs found.
+    fn walled(nx: usize, ny: usize, wall_at: impl Fn(usize, usize) -> bool) -> Field {
+        let (pw, ph) = (nx + 2 * GHOST, ny + 2 * GHOST);
+        let mut f = Field {
+            nx,
+            ny,
+            pw,
+            ph,
+            hx: 1.0,
+            hy: 1.0,
+            u_max: 1.0,
+            flux: Flux::LaxFriedrichs,
+            dt: 0.25,
+            scheme: vec![Scheme::Weno5; pw * ph],
+            wall: vec![false; pw * ph],
+            runs_x: Vec::new(),
+            runs_y: Vec::new(),
+            wide: false,
+        };
+        for j in 0..ny {
+            for i in 0..nx {
+                let k = f.pidx(i, j);
+                f.wall[k] = wall_at(i, j);
+            }
+        }
+        f.runs_x = WallRun::find(&f.wall, ny, nx, 1, |j, i| f.pidx(i, j));
+        f.runs_y = WallRun::find(&f.wall, nx, ny, pw, |i, j| f.pidx(i, j));
+        f
+    }
+
+    #[test]
+    fn walls_are_filled_from_their_free_ends_like_the_world_edge() {
+        // Three equal rows of 12: free 0–2, wall 3–7, free 8–9, wall 10–11 (to the world's
+        // edge), so each wall column is a whole line inside walls.
+        let f = walled(12, 3, |i, _| (3..8).contains(&i) || i >= 10);
+        let mut p = vec![f64::NAN; f.pw * f.ph];
+        let free = [5.0, 4.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 7.0, 8.5, 0.0, 0.0];
+        for j in 0..3 {
+            for (i, v) in free.iter().enumerate() {
+                let k = f.pidx(i, j);
+                p[k] = if f.wall[k] { f64::INFINITY } else { *v };
+            }
+        }
+        let mut py = p.clone();
+        f.fill_walls(&mut p, Some(&mut py));
+        // From the left end (2, rising by |2 − 4| = 2 a cell) over the first three, from the
+        // right end (7, by 1.5) over the last two; the edge run from 8.5 by 1.5.
+        let want = [
+            5.0, 4.0, 2.0, 4.0, 6.0, 8.0, 10.0, 8.5, 7.0, 8.5, 10.0, 11.5,
+        ];
+        for j in 0..3 {
+            let row: Vec<f64> = (0..12).map(|i| p[f.pidx(i, j)]).collect();
+            assert_eq!(row, want, "row {j}");
+            for (i, v) in free.iter().enumerate() {
+                let k = f.pidx(i, j);
+                if f.wall[k] {
+                    assert!(py[k].is_finite(), "column {i}: {}", py[k]);
+                } else {
+                    assert_eq!(py[k], *v, "a free node changed in the y-field");
+                }
+            }
+        }
+        // Ghosts filled, nothing left unset.
+        assert!(p.iter().chain(&py).all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn the_front_never_enters_a_wall_and_the_value_beside_it_stays_a_time() {
+        // A disc in the middle of a free world: the wall nodes stay unreached and the nodes in
+        // the disc's lee are reached no earlier than the way around it allows (the sweep's T,
+        // less the level set's own error).
+        let s = Scenario {
+            obstacles: vec![[20.0, 20.0]],
+            ..Scenario::default()
+        };
+        let settings = SolveSettings::new(super::super::Method::Levelset, 91);
+        let setup = super::super::setup(&s, &settings);
+        let v = solve(&s, &settings, setup);
+        let sweep = super::super::solve(&s, &SolveSettings::new(super::super::Method::Sweep, 91))
+            .expect("sweep");
+        let g = v.grid;
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let p = g.node(i, j);
+                let l = unsafe_distance(p, &s.obstacles, s.unsafe_radius());
+                let (a, b) = (v.at(i, j), sweep.at(i, j));
+                if l < 0.0 {
+                    assert!(a.is_infinite(), "inside the disc at {p:?}: {a}");
+                } else if b.is_finite() {
+                    assert!(a > b - 1.0, "at {p:?}: {a} against the sweep's {b}");
                 }
             }
         }

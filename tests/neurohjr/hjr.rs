@@ -121,16 +121,68 @@ fn methods_agree_with_obstacles() {
 
 #[test]
 fn levelset_does_not_leak_through_a_wall_of_discs() {
-    // The `wall` world: overlapping discs across the world with one 2 m passage. With WENO5
-    // inside the discs the level set crept through the wall (181 nodes: mean |ΔT| 3.35 s against
-    // the sweep, max 23.9 s below the wall; 361 nodes: 5.8 s). With ENO2 inside: mean 0.12 s,
-    // max 0.82 s at 181 nodes; the bounds hold that with room and fail for the leak.
-    let s = Scenario::hard("wall").unwrap();
-    let (max, mean, mismatch, start) = compare(&s, 181, hjr::Flux::LaxFriedrichs);
-    println!("wall 181: max {max:.3} mean {mean:.3} start {start:.3} mismatches {mismatch}");
-    assert!(mean < 0.3, "mean {mean}");
-    assert!(max < 2.0, "max {max}");
-    assert!(start < 0.5, "start {start}");
+    // The `wall` world: overlapping discs across the world with one 2 m passage, and a wall of
+    // small discs (R 1 m, margin 0.5 m, 2 m apart: lenses 0.5 m deep). With the clamp φ ≥ −l
+    // alone the level set crept through the lenses: WENO5 everywhere, mean |ΔT| 3.35 s against
+    // the sweep at 181 nodes (max 23.9 s below the wall); ENO2 inside the discs (the fix before
+    // walls) still 0.42 / 6.5 s on `wall` at 121 nodes and 3.7 / 19.9 s on the small wall at
+    // 241. With walls inside the discs (measured): `wall` 121 / 181 / 241 nodes mean 0.14 /
+    // 0.10 / 0.01 s, max 0.9 / 0.6 / 0.4 s; the small wall ≤ 0.13 s, max ≤ 0.5 s. The bounds
+    // hold that with room and fail for the leak.
+    let wall = Scenario::hard("wall").unwrap();
+    let small = Scenario {
+        obstacle_radius: 1.0,
+        safety_margin: 0.5,
+        obstacles: (0..23)
+            .filter(|&k| k != 4)
+            .map(|k| [2.0 * k as f64, 24.0])
+            .collect(),
+        ..wall.clone()
+    };
+    small.validate().unwrap();
+    for (name, s, nodes) in [
+        ("wall", &wall, 121),
+        ("wall", &wall, 181),
+        ("wall", &wall, 241),
+        ("small wall", &small, 121),
+        ("small wall", &small, 241),
+    ] {
+        let (max, mean, mismatch, start) = compare(s, nodes, hjr::Flux::LaxFriedrichs);
+        println!(
+            "{name} {nodes}: max {max:.3} mean {mean:.3} start {start:.3} mismatches {mismatch}"
+        );
+        assert!(mean < 0.3, "{name} {nodes}: mean {mean}");
+        assert!(max < 2.0, "{name} {nodes}: max {max}");
+        assert!(start < 0.5, "{name} {nodes}: start {start}");
+    }
+}
+
+#[test]
+fn levelset_beside_obstacles_is_as_close_to_a_fine_sweep_as_hj_reachability() {
+    // Mean |T − T_sweep| at 181 nodes against the sweep at 721 (every fourth node), over the
+    // nodes finite in both. Against the 361-node sweep (`scripts/compare_hj_reachability.py`)
+    // hj_reachability 0.7 (WENO5 / TVD-RK3, the clamp after every step) measured 0.047 / 0.059 /
+    // 0.066 s on scenario-1 / -2 / -3, ENO2 inside the discs 0.054 / 0.070 / 0.080, walls
+    // 0.048 / 0.051 / 0.065. Against the 721-node sweep here: walls 0.053 / 0.060 / 0.067, ENO2
+    // inside the discs 0.059 / 0.082 / 0.090, which the bound fails on scenario-2 and -3.
+    for name in neurohjr::scenario::BUILTIN_NAMES {
+        let s = Scenario::builtin(name).unwrap();
+        let fine = solve(&s, Method::Sweep, 721);
+        let v = solve(&s, Method::Levelset, 181);
+        let (mut sum, mut n) = (0.0, 0usize);
+        for j in 0..181 {
+            for i in 0..181 {
+                let (a, b) = (v.at(i, j), fine.at(4 * i, 4 * j));
+                if a.is_finite() && b.is_finite() {
+                    sum += (a - b).abs();
+                    n += 1;
+                }
+            }
+        }
+        let mean = sum / n as f64;
+        println!("{name} 181 against the 721-node sweep: mean |ΔT| {mean:.4} s");
+        assert!(mean < 0.072, "{name}: mean {mean}");
+    }
 }
 
 #[test]

@@ -415,22 +415,13 @@ fn for_rows(
     f: impl Fn(usize, &mut [f64]) + Sync + Send,
 ) {
     const ROWS: usize = 8;
-    let mut spare = Vec::new();
-    let mirror = match mirror {
-        Some(m) => m,
-        None => &mut spare[..],
-    };
+    let mirror: &mut [f64] = mirror.unwrap_or_default();
     let copy = !mirror.is_empty();
+    let mut mirrored = mirror.chunks_mut(width * ROWS);
     let mut blocks: Vec<(usize, &mut [f64], &mut [f64])> = data
         .chunks_mut(width * ROWS)
-        .zip(
-            mirror
-                .chunks_mut(width * ROWS)
-                .map(Some)
-                .chain(std::iter::repeat_with(|| None)),
-        )
         .enumerate()
-        .map(|(b, (block, m))| (b, block, m.unwrap_or_default()))
+        .map(|(b, block)| (b, block, mirrored.next().unwrap_or_default()))
         .collect();
     crate::par::for_each_mut(&mut blocks, |(b, block, m)| {
         for (r, row) in block.chunks_mut(width).enumerate() {

@@ -12,7 +12,7 @@ use crate::scenario::Scenario;
 const GHOST: usize = 3;
 
 /// Nodes deeper inside an unsafe disc than this many cells, nodes inside two or more discs, and
-/// the edge nodes inside a disc that overhangs the world's edge are wall nodes ([`Field::wall`]);
+/// the edge nodes inside a disc that overhangs the world's edge are wall nodes ([`Scheme::Wall`]);
 /// the shallower rim keeps the obstacle clamp φ ≥ −l, which
 /// carries the disc's edge between nodes. Measured (docs/method.md, "Walls inside the discs"):
 /// 1 and 1.5 cells cost accuracy beside every disc (the wall's staircase), 2.5 and 3 let the
@@ -54,17 +54,16 @@ struct Field {
     flux: Flux,
     /// Time step, s.
     dt: f64,
-    /// Per padded node, how its rate is computed: [`Scheme`].
-    scheme: Vec<Scheme>,
-    /// Per padded node: a wall node ([`CORE_DEPTH`]). Its value is never evolved: before every
-    /// stage it is filled from the free side along each axis, rising into the wall like the
+    /// Per padded node, how its rate is computed: [`Scheme`]. A wall node ([`Scheme::Wall`],
+    /// [`CORE_DEPTH`]) has no rate and its value is never evolved: before every stage it is
+    /// filled from the free side along each axis, rising into the wall like the
     /// ghost cells at the world's edge ([`Field::fill_walls`]), so the front cannot enter —
     /// the vehicle may not move there, a state constraint — and the value beside a wall stays
     /// a time to go. With the clamp alone the disc's inside holds φ = −l, the depth, which a
     /// node behind the disc reads as nearly reached: WENO5 against that let the front creep
     /// through a wall of overlapping discs, and ENO2 inside the discs (the fix before this one)
     /// cost accuracy beside every disc.
-    wall: Vec<bool>,
+    scheme: Vec<Scheme>,
     /// The wall runs along rows and along columns ([`WallRun`]); both empty without walls.
     runs_x: Vec<WallRun>,
     runs_y: Vec<WallRun>,
@@ -125,6 +124,14 @@ impl Field {
             }
             self.fill_ghosts(py);
         }
+    }
+
+    /// Finds the wall runs of [`Self::scheme`] along rows and columns.
+    fn find_walls(&mut self) {
+        let (pw, nx, ny) = (self.pw, self.nx, self.ny);
+        let runs_x = WallRun::find(&self.scheme, ny, nx, 1, |j, i| self.pidx(i, j));
+        let runs_y = WallRun::find(&self.scheme, nx, ny, pw, |i, j| self.pidx(i, j));
+        (self.runs_x, self.runs_y) = (runs_x, runs_y);
     }
 
     /// One TVD-RK stage: at the interior nodes of the padded field `p` (ghosts already
@@ -215,26 +222,27 @@ struct WallRun {
 }
 
 impl WallRun {
-    /// Every wall run along the lines of `wall` (padded flags) of `count` lines of `n` nodes;
-    /// `at(line, m)` is the padded index of the m-th node of a line.
+    /// Every wall run along the `count` lines of `n` nodes of the padded `scheme`; `at(line, m)`
+    /// is the padded index of the m-th node of a line.
     fn find(
-        wall: &[bool],
+        scheme: &[Scheme],
         count: usize,
         n: usize,
         stride: usize,
         at: impl Fn(usize, usize) -> usize,
     ) -> Vec<WallRun> {
+        let wall = |k: usize| scheme[k] == Scheme::Wall;
         let mut runs = Vec::new();
         for line in 0..count {
-            let free = |m: usize| (m < n && !wall[at(line, m)]).then(|| at(line, m));
+            let free = |m: usize| (m < n && !wall(at(line, m))).then(|| at(line, m));
             let mut m = 0;
             while m < n {
-                if !wall[at(line, m)] {
+                if !wall(at(line, m)) {
                     m += 1;
                     continue;
                 }
                 let s = m;
-                while m < n && wall[at(line, m)] {
+                while m < n && wall(at(line, m)) {
                     m += 1;
                 }
                 let left = s
@@ -503,14 +511,20 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         u_max: settings.u_max,
         flux: settings.flux,
         dt: settings.cfl / (settings.u_max / g.hx + settings.u_max / g.hy),
-        scheme: vec![Scheme::Weno5; pw * ph],
-        wall: vec![false; pw * ph],
+        scheme: vec![
+            match settings.spatial {
+                Spatial::Eno2 => Scheme::Eno2,
+                Spatial::Weno5 => Scheme::Weno5,
+            };
+            pw * ph
+        ],
         runs_x: Vec::new(),
         runs_y: Vec::new(),
         wide: crate::par::avx_detected(),
     };
     let rd = s.unsafe_radius();
-    let barrier = 2.0 * g.hx.max(g.hy);
+    let h = g.hx.max(g.hy);
+    let barrier = 2.0 * h;
     // Obstacle term −l (positive inside the unsafe discs), at the padded interior.
     let mut obst = vec![f64::NEG_INFINITY; pw * ph];
     let mut phi = vec![0.0; pw * ph];
@@ -535,7 +549,6 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             // the edge: with Godunov flux the front crept along it on scenario-2, 2.1 s early;
             // walls two cells deep from the edge cost accuracy there instead, max |ΔT| 0.82 s
             // against 0.37 s on scenario-1 at 181 nodes).
-            let h = g.hx.max(g.hy);
             let (mut count, mut overhang) = (0, false);
             for c in &s.obstacles {
                 if (p[0] - c[0]).hypot(p[1] - c[1]) < rd {
@@ -551,7 +564,7 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
                 }
             }
             if l < 0.0 && (-l > CORE_DEPTH * h || count >= 2 || overhang) {
-                f.wall[k] = true;
+                f.scheme[k] = Scheme::Wall;
                 // Never reached, never clamped to (the fill sets the value).
                 obst[k] = f64::INFINITY;
             }
@@ -586,13 +599,6 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             }
         }
     }
-    for (c, &w) in f.scheme.iter_mut().zip(&f.wall) {
-        *c = match (w, settings.spatial) {
-            (true, _) => Scheme::Wall,
-            (false, Spatial::Eno2) => Scheme::Eno2,
-            (false, Spatial::Weno5) => Scheme::Weno5,
-        };
-    }
     let mut t = setup.init.clone();
     for (k, v) in t.iter_mut().enumerate() {
         let (i, j) = (k % nx, k / nx);
@@ -601,14 +607,13 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
         }
     }
     let dt = f.dt;
-    let patience = 3.0 * g.hx.max(g.hy) / settings.u_max;
+    let patience = 3.0 * h / settings.u_max;
     let mut s1 = vec![0.0; pw * ph];
     let mut s2 = vec![0.0; pw * ph];
     let mut s3 = vec![0.0; pw * ph];
     // With walls, each stage's field has a copy for the y-stencils (walls filled along
     // columns); without, the y-stencils read the field itself.
-    f.runs_x = WallRun::find(&f.wall, ny, nx, 1, |j, i| f.pidx(i, j));
-    f.runs_y = WallRun::find(&f.wall, nx, ny, pw, |i, j| f.pidx(i, j));
+    f.find_walls();
     let walls = !f.runs_x.is_empty();
     let copy = |on: bool| if on { vec![0.0; pw * ph] } else { Vec::new() };
     let (mut phi_y, mut s1_y, mut s2_y) = (copy(walls), copy(walls), copy(walls));
@@ -744,19 +749,19 @@ mod tests {
             flux: Flux::LaxFriedrichs,
             dt: 0.25,
             scheme: vec![Scheme::Weno5; pw * ph],
-            wall: vec![false; pw * ph],
             runs_x: Vec::new(),
             runs_y: Vec::new(),
             wide: false,
         };
         for j in 0..ny {
             for i in 0..nx {
-                let k = f.pidx(i, j);
-                f.wall[k] = wall_at(i, j);
+                if wall_at(i, j) {
+                    let k = f.pidx(i, j);
+                    f.scheme[k] = Scheme::Wall;
+                }
             }
         }
-        f.runs_x = WallRun::find(&f.wall, ny, nx, 1, |j, i| f.pidx(i, j));
-        f.runs_y = WallRun::find(&f.wall, nx, ny, pw, |i, j| f.pidx(i, j));
+        f.find_walls();
         f
     }
 
@@ -770,7 +775,11 @@ mod tests {
         for j in 0..3 {
             for (i, v) in free.iter().enumerate() {
                 let k = f.pidx(i, j);
-                p[k] = if f.wall[k] { f64::INFINITY } else { *v };
+                p[k] = if f.scheme[k] == Scheme::Wall {
+                    f64::INFINITY
+                } else {
+                    *v
+                };
             }
         }
         let mut py = p.clone();
@@ -785,7 +794,7 @@ mod tests {
             assert_eq!(row, want, "row {j}");
             for (i, v) in free.iter().enumerate() {
                 let k = f.pidx(i, j);
-                if f.wall[k] {
+                if f.scheme[k] == Scheme::Wall {
                     assert!(py[k].is_finite(), "column {i}: {}", py[k]);
                 } else {
                     assert_eq!(py[k], *v, "a free node changed in the y-field");

@@ -64,6 +64,9 @@ struct Field {
     /// through a wall of overlapping discs, and ENO2 inside the discs (the fix before this one)
     /// cost accuracy beside every disc.
     scheme: Vec<Scheme>,
+    /// Per interior row, its runs of nodes of one scheme as (first, end) padded columns,
+    /// half-open, and the scheme ([`Field::find_walls`]), so that a stage does not rescan them.
+    spans: Vec<Vec<(usize, usize, Scheme)>>,
     /// The wall runs along rows and along columns ([`WallRun`]); both empty without walls.
     runs_x: Vec<WallRun>,
     runs_y: Vec<WallRun>,
@@ -126,9 +129,26 @@ impl Field {
         }
     }
 
-    /// Finds the wall runs of [`Self::scheme`] along rows and columns.
+    /// Finds the wall runs of [`Self::scheme`] along rows and columns, and each row's
+    /// [`Self::spans`].
     fn find_walls(&mut self) {
         let (pw, nx, ny) = (self.pw, self.nx, self.ny);
+        self.spans = (GHOST..GHOST + ny)
+            .map(|jp| {
+                let at = |i: usize| self.scheme[jp * pw + i];
+                let mut spans = Vec::new();
+                let mut i = GHOST;
+                while i < GHOST + nx {
+                    let mut end = i + 1;
+                    while end < GHOST + nx && at(end) == at(i) {
+                        end += 1;
+                    }
+                    spans.push((i, end, at(i)));
+                    i = end;
+                }
+                spans
+            })
+            .collect();
         let runs_x = WallRun::find(&self.scheme, ny, nx, 1, |j, i| self.pidx(i, j));
         let runs_y = WallRun::find(&self.scheme, nx, ny, pw, |i, j| self.pidx(i, j));
         (self.runs_x, self.runs_y) = (runs_x, runs_y);
@@ -136,9 +156,11 @@ impl Field {
 
     /// One TVD-RK stage: at the interior nodes of the padded field `p` (ghosts already
     /// filled), the right-hand side L(p) = −Ĥ(p⁻, p⁺), then `out` = `kind`'s combination of `phi`
-    /// (the step's start), `p` and dt·L, clamped from below by the obstacle term `obst`. Only
-    /// the interior of `out` is written (its ghosts are filled afterwards). Rows are independent,
-    /// so natively they are split over the cores, one parallel section a stage.
+    /// (the step's start), `p` and dt·L. With the obstacle term `obst` (the step's last stage),
+    /// `out` is then clamped from below by it and from above by `phi` (the tube). Only the
+    /// interior of `out` is written (its ghosts are filled afterwards), and of `out_y` if given.
+    /// Rows are independent, so natively they are split over the cores, one parallel section a
+    /// stage.
     #[allow(clippy::too_many_arguments)]
     fn stage(
         &self,
@@ -153,7 +175,6 @@ impl Field {
         let (pw, nx, ny) = (self.pw, self.nx, self.ny);
         let ih = (1.0 / self.hx, 1.0 / self.hy);
         let (u, flux, wide, dt) = (self.u_max, self.flux, self.wide, self.dt);
-        let scheme = &self.scheme;
         for_rows(out, out_y, pw, |jp, row| {
             if !(GHOST..GHOST + ny).contains(&jp) {
                 return;
@@ -162,16 +183,9 @@ impl Field {
             // −Ĥ into the row's interior, over runs of nodes of one scheme, one loop per scheme,
             // so that each is branch-free over its run and vectorises; wall nodes get rate 0
             // (their values are filled, never evolved).
-            let mut i = GHOST;
-            while i < GHOST + nx {
-                let kind = scheme[base + i];
-                let mut end = i + 1;
-                while end < GHOST + nx && scheme[base + end] == kind {
-                    end += 1;
-                }
+            for &(i, end, kind) in &self.spans[jp - GHOST] {
                 if kind == Scheme::Wall {
                     row[i..end].fill(0.0);
-                    i = end;
                     continue;
                 }
                 let r = Run {
@@ -186,23 +200,29 @@ impl Field {
                     flux,
                 };
                 rate_run(wide, r, row);
-                i = end;
             }
             let k0 = base + GHOST;
             let (phi, p) = (&phi[k0..][..nx], &p[k0..][..nx]);
             let row = &mut row[GHOST..][..nx];
-            for (n, v) in row.iter_mut().enumerate() {
-                *v = match kind {
-                    Stage::Euler => p[n] + dt * *v,
-                    Stage::Blend(a, b) => a * phi[n] + b * (p[n] + dt * *v),
-                    Stage::Third => phi[n] / 3.0 + 2.0 / 3.0 * (p[n] + dt * *v),
-                };
+            // One loop per stage kind (a match inside the loop kept it scalar).
+            let nodes = row.iter_mut().zip(p).zip(phi);
+            match kind {
+                Stage::Euler => nodes.for_each(|((v, &p), _)| *v = p + dt * *v),
+                Stage::Blend(a, b) => {
+                    nodes.for_each(|((v, &p), &f)| *v = a * f + b * (p + dt * *v))
+                }
+                Stage::Third => {
+                    nodes.for_each(|((v, &p), &f)| *v = f / 3.0 + 2.0 / 3.0 * (p + dt * *v));
+                }
             }
+            // The step's last stage: the obstacle clamp, then the tube (the reach set never
+            // shrinks: the step's result is never above its start).
             if let Some(obst) = obst {
-                for (v, &o) in row.iter_mut().zip(&obst[k0..][..nx]) {
+                for ((v, &o), &f) in row.iter_mut().zip(&obst[k0..][..nx]).zip(phi) {
                     if *v < o {
                         *v = o;
                     }
+                    *v = v.min(f);
                 }
             }
         });
@@ -463,20 +483,29 @@ fn eno_pick(a: f64, b: f64) -> f64 {
 }
 
 /// One WENO5 reconstruction from five differences (Jiang–Peng weights).
+///
+/// Written with one division: the candidate stencils' constant denominators are multiplied
+/// out (×1/6) and the weights' a_k = c_k / q_k, q_k = (β_k + ε)², are brought to the common
+/// denominator q₁q₂q₃, so (Σ a_k p_k) / Σ a_k = (Σ c_k p_k Π_{m≠k} q_m) / Σ c_k Π_{m≠k} q_m.
+/// The thirteen divisions of the textbook form were the solve's slowest instructions (`perf
+/// annotate`); without them the `wall` world's solve at 181 nodes took 1.05 s instead of 1.33.
+/// The answer is the same up to rounding. ε has a floor of 1e-40 so that the products of two q
+/// stay normal numbers where every difference is zero (q ≥ 1e-80).
 #[inline(always)]
 fn weno5(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
-    let p1 = v1 / 3.0 - 7.0 * v2 / 6.0 + 11.0 * v3 / 6.0;
-    let p2 = -v2 / 6.0 + 5.0 * v3 / 6.0 + v4 / 3.0;
-    let p3 = v3 / 3.0 + 5.0 * v4 / 6.0 - v5 / 6.0;
-    let s1 = 13.0 / 12.0 * (v1 - 2.0 * v2 + v3).powi(2) + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3).powi(2);
-    let s2 = 13.0 / 12.0 * (v2 - 2.0 * v3 + v4).powi(2) + 0.25 * (v2 - v4).powi(2);
-    let s3 = 13.0 / 12.0 * (v3 - 2.0 * v4 + v5).powi(2) + 0.25 * (3.0 * v3 - 4.0 * v4 + v5).powi(2);
+    const SIXTH: f64 = 1.0 / 6.0;
+    const B: f64 = 13.0 / 12.0;
+    let p1 = (2.0 * v1 - 7.0 * v2 + 11.0 * v3) * SIXTH;
+    let p2 = (-v2 + 5.0 * v3 + 2.0 * v4) * SIXTH;
+    let p3 = (2.0 * v3 + 5.0 * v4 - v5) * SIXTH;
+    let s1 = B * (v1 - 2.0 * v2 + v3).powi(2) + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3).powi(2);
+    let s2 = B * (v2 - 2.0 * v3 + v4).powi(2) + 0.25 * (v2 - v4).powi(2);
+    let s3 = B * (v3 - 2.0 * v4 + v5).powi(2) + 0.25 * (3.0 * v3 - 4.0 * v4 + v5).powi(2);
     let vmax = v1 * v1 + v2 * v2 + v3 * v3 + v4 * v4 + v5 * v5;
-    let eps = 1e-6 * vmax + 1e-99;
-    let a1 = 0.1 / (s1 + eps).powi(2);
-    let a2 = 0.6 / (s2 + eps).powi(2);
-    let a3 = 0.3 / (s3 + eps).powi(2);
-    (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
+    let eps = 1e-6 * vmax + 1e-40;
+    let (q1, q2, q3) = ((s1 + eps).powi(2), (s2 + eps).powi(2), (s3 + eps).powi(2));
+    let (b1, b2, b3) = (0.1 * q2 * q3, 0.6 * q1 * q3, 0.3 * q1 * q2);
+    (b1 * p1 + b2 * p2 + b3 * p3) / (b1 + b2 + b3)
 }
 
 /// Left (D⁻) and right (D⁺) derivative at a node from the six backward differences around it,
@@ -518,6 +547,7 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             };
             pw * ph
         ],
+        spans: Vec::new(),
         runs_x: Vec::new(),
         runs_y: Vec::new(),
         wide: crate::par::avx_detected(),
@@ -616,7 +646,8 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
     f.find_walls();
     let walls = !f.runs_x.is_empty();
     let copy = |on: bool| if on { vec![0.0; pw * ph] } else { Vec::new() };
-    let (mut phi_y, mut s1_y, mut s2_y) = (copy(walls), copy(walls), copy(walls));
+    let (mut phi_y, mut s1_y) = (copy(walls), copy(walls));
+    let (mut s2_y, mut s3_y) = (copy(walls), copy(walls));
     if walls {
         phi_y.copy_from_slice(&phi);
     }
@@ -647,11 +678,16 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
             some(&mut s1_y),
         );
         f.fill_walls(&mut s1, some(&mut s1_y));
-        let next = match settings.temporal {
+        // The last stage writes the step's result (clamped, the tube applied) and its y-copy
+        // into scratch fields, which then trade places with φ: `old` is the step's start.
+        let old = match settings.temporal {
             Temporal::Rk2 => {
                 let s1y = y(&s1_y, &s1);
-                f.stage(&s1, s1y, &phi, last, Stage::Blend(0.5, 0.5), &mut s2, None);
+                let blend = Stage::Blend(0.5, 0.5);
+                f.stage(&s1, s1y, &phi, last, blend, &mut s2, some(&mut s2_y));
                 work += 2 * interior;
+                std::mem::swap(&mut phi, &mut s2);
+                std::mem::swap(&mut phi_y, &mut s2_y);
                 &s2
             }
             Temporal::Rk3 => {
@@ -659,26 +695,24 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
                 let blend = Stage::Blend(0.75, 0.25);
                 f.stage(&s1, s1y, &phi, None, blend, &mut s2, some(&mut s2_y));
                 f.fill_walls(&mut s2, some(&mut s2_y));
-                f.stage(&s2, y(&s2_y, &s2), &phi, last, Stage::Third, &mut s3, None);
+                let s2y = y(&s2_y, &s2);
+                f.stage(&s2, s2y, &phi, last, Stage::Third, &mut s3, some(&mut s3_y));
                 work += 3 * interior;
+                std::mem::swap(&mut phi, &mut s3);
+                std::mem::swap(&mut phi_y, &mut s3_y);
                 &s3
             }
         };
-        // Tube: the reach set never shrinks. Record first arrivals.
+        // Record first arrivals.
         for j in 0..ny {
             for i in 0..nx {
                 let k = f.pidx(i, j);
-                let new = next[k].min(phi[k]);
-                let n = j * nx + i;
-                if t[n].is_infinite() && new <= 0.0 && obst[k] <= 0.0 {
-                    let old = phi[k];
+                let (new, n) = (phi[k], j * nx + i);
+                if new <= 0.0 && t[n].is_infinite() && obst[k] <= 0.0 {
+                    let old = old[k];
                     let frac = if old > 0.0 { old / (old - new) } else { 0.0 };
                     t[n] = tau + dt * frac;
                     last_change = tau + dt;
-                }
-                phi[k] = new;
-                if walls {
-                    phi_y[k] = new;
                 }
             }
         }
@@ -735,6 +769,61 @@ mod tests {
         }
     }
 
+    /// WENO5 as Jiang and Peng write it (a division per candidate stencil and weight; ε's
+    /// floor as in [`weno5`], which only matters where every difference is below 1e-17).
+    fn weno5_textbook(v1: f64, v2: f64, v3: f64, v4: f64, v5: f64) -> f64 {
+        let p1 = v1 / 3.0 - 7.0 * v2 / 6.0 + 11.0 * v3 / 6.0;
+        let p2 = -v2 / 6.0 + 5.0 * v3 / 6.0 + v4 / 3.0;
+        let p3 = v3 / 3.0 + 5.0 * v4 / 6.0 - v5 / 6.0;
+        let s1 =
+            13.0 / 12.0 * (v1 - 2.0 * v2 + v3).powi(2) + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3).powi(2);
+        let s2 = 13.0 / 12.0 * (v2 - 2.0 * v3 + v4).powi(2) + 0.25 * (v2 - v4).powi(2);
+        let s3 =
+            13.0 / 12.0 * (v3 - 2.0 * v4 + v5).powi(2) + 0.25 * (3.0 * v3 - 4.0 * v4 + v5).powi(2);
+        let vmax = v1 * v1 + v2 * v2 + v3 * v3 + v4 * v4 + v5 * v5;
+        let eps = 1e-6 * vmax + 1e-40;
+        let a1 = 0.1 / (s1 + eps).powi(2);
+        let a2 = 0.6 / (s2 + eps).powi(2);
+        let a3 = 0.3 / (s3 + eps).powi(2);
+        (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
+    }
+
+    #[test]
+    fn weno5_with_one_division_is_the_textbook_reconstruction() {
+        // Smooth, kinked (one difference jumps), flat, tiny and huge differences: the
+        // common-denominator form agrees to rounding and stays finite.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut cases: Vec<[f64; 5]> = vec![
+            [0.0; 5],
+            [1e-30, -1e-30, 0.0, 1e-30, 0.0],
+            [1.0, 1.0, 1.0, 1.0, 1.0],
+            [1.0, 1.0, 1.0, -1.0, -1.0],
+            [4e9, 4e9, 1.0, 0.5, 0.5],
+            [0.0, 0.0, 0.0, 0.0, 4e9],
+        ];
+        for _ in 0..20_000 {
+            let scale = 10f64.powi(rng.random_range(-8..10));
+            let mut v = [0.0; 5];
+            for x in &mut v {
+                *x = scale * rng.random_range(-1.0..1.0);
+            }
+            if rng.random_bool(0.3) {
+                v[rng.random_range(0..5)] *= -50.0;
+            }
+            cases.push(v);
+        }
+        for [a, b, c, d, e] in cases {
+            let (ours, book) = (weno5(a, b, c, d, e), weno5_textbook(a, b, c, d, e));
+            assert!(ours.is_finite(), "{ours} at {:?}", [a, b, c, d, e]);
+            let size = [a, b, c, d, e].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!(
+                (ours - book).abs() <= 1e-12 * size,
+                "{ours} against {book} at {:?}",
+                [a, b, c, d, e]
+            );
+        }
+    }
+
     /// A field of `nx` × `ny` interior nodes with the given wall flags (padded), its runs found.
     fn walled(nx: usize, ny: usize, wall_at: impl Fn(usize, usize) -> bool) -> Field {
         let (pw, ph) = (nx + 2 * GHOST, ny + 2 * GHOST);
@@ -749,6 +838,7 @@ mod tests {
             flux: Flux::LaxFriedrichs,
             dt: 0.25,
             scheme: vec![Scheme::Weno5; pw * ph],
+            spans: Vec::new(),
             runs_x: Vec::new(),
             runs_y: Vec::new(),
             wide: false,

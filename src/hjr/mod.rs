@@ -17,7 +17,8 @@ use serde::{Deserialize, Serialize};
 #[cfg_attr(not(target_arch = "wasm32"), derive(clap::ValueEnum))]
 #[cfg_attr(not(target_arch = "wasm32"), value(rename_all = "lower"))]
 pub enum Method {
-    /// Time-dependent HJ PDE with the level-set toolbox scheme (Lax-Friedrichs, ENO2/WENO5, TVD-RK).
+    /// Time-dependent HJ PDE with the level-set toolbox scheme (Godunov or Lax-Friedrichs flux,
+    /// ENO2/WENO5, TVD-RK).
     Levelset,
     /// Fast sweeping (Gauss-Seidel, 4 orderings) of the steady equation, semi-Lagrangian 8-neighbour
     /// update, exact for box control in free space.
@@ -91,7 +92,8 @@ pub enum SolveError {
     NonPositive(&'static str),
 }
 
-/// Settings of a grid solve. Defaults: sweep, 181 nodes, WENO5 + RK3, CFL 0.5, u_max 1.
+/// Settings of a grid solve. Defaults: sweep, 181 nodes, WENO5 + RK3, Godunov flux, CFL 0.5,
+/// u_max 1.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SolveSettings {
     /// The method.
@@ -102,7 +104,9 @@ pub struct SolveSettings {
     pub spatial: Spatial,
     /// Level set: time integrator. Default RK3.
     pub temporal: Temporal,
-    /// Level set: numerical Hamiltonian. Default Lax-Friedrichs.
+    /// Level set: numerical Hamiltonian. Default Godunov: as fast as Lax-Friedrichs and closer to
+    /// the exact value in free space and beside obstacles (`scripts/compare_hj_reachability.py`,
+    /// docs/method.md "Godunov by default").
     pub flux: Flux,
     /// Level set: CFL number. Default 0.5.
     pub cfl: f64,
@@ -120,7 +124,7 @@ impl Default for SolveSettings {
             nodes: 181,
             spatial: Spatial::Weno5,
             temporal: Temporal::Rk3,
-            flux: Flux::LaxFriedrichs,
+            flux: Flux::Godunov,
             cfl: 0.5,
             max_time: 1000.0,
             u_max: 1.0,

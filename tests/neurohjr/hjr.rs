@@ -39,8 +39,8 @@ fn sweep_is_exact_without_obstacles() {
 
 #[test]
 fn levelset_converges_to_the_chebyshev_distance() {
-    // Measured (WENO5 + RK3 + Lax-Friedrichs, CFL 0.5): max error 0.66 s at 91 nodes (0.5 m),
-    // 0.19 s at 181 (0.25 m); mean errors 0.21 / 0.046 s. The error sits on the diagonals, where
+    // Measured (WENO5 + RK3 + Godunov, CFL 0.5): max error 0.65 s at 91 nodes (0.5 m),
+    // 0.19 s at 181 (0.25 m); mean errors 0.20 / 0.043 s. The error sits on the diagonals, where
     // the exact value has a kink that numerical dissipation rounds. The tolerances hold those with
     // a margin and demand convergence.
     let s = Scenario::default();
@@ -66,11 +66,24 @@ fn levelset_converges_to_the_chebyshev_distance() {
     assert!(m1 < 2.1 && a1 < 0.9, "eno2 91: {m1} {a1}");
     assert!(m2 < 1.0 && a2 < 0.35, "eno2 181: {m2} {a2}");
     assert!(a2 < 0.5 * a1, "eno2 does not converge: {a1} -> {a2}");
-    // Godunov flux: the same accuracy in free space.
+    // The default Godunov flux against Lax-Friedrichs (hj_reachability's) and against
+    // hj_reachability 0.7 itself on this problem (`scripts/compare_hj_reachability.py`, 181
+    // nodes: max 0.200 s, mean 0.0433 s). Lax-Friedrichs's dissipation at the local minima along
+    // an axis, which the rounded corner of the front spreads into its flat sides, delays the
+    // front: measured here Godunov 0.189 / 0.0431 s, Lax-Friedrichs 0.192 / 0.0456 s.
     let mut st = SolveSettings::new(Method::Levelset, 181);
-    st.flux = hjr::Flux::Godunov;
+    st.flux = hjr::Flux::LaxFriedrichs;
     let (m, a) = errors(&s, &hjr::solve(&s, &st).unwrap());
-    assert!(m < 0.22 && a < 0.055, "godunov: {m} {a}");
+    println!("levelset lax-friedrichs 181: max {m:.4} mean {a:.4}");
+    assert!(m < 0.22 && a < 0.055, "lax-friedrichs: {m} {a}");
+    assert!(
+        a181 < a,
+        "godunov's mean {a181} not below lax-friedrichs's {a}"
+    );
+    assert!(
+        m181 <= 0.200 && a181 <= 0.0433,
+        "godunov 181 above hj_reachability: {m181} {a181}"
+    );
 }
 
 fn compare(s: &Scenario, nodes: usize, flux: hjr::Flux) -> (f64, f64, usize, f64) {
@@ -161,10 +174,12 @@ fn levelset_does_not_leak_through_a_wall_of_discs() {
 fn levelset_beside_obstacles_is_as_close_to_a_fine_sweep_as_hj_reachability() {
     // Mean |T − T_sweep| at 181 nodes against the sweep at 721 (every fourth node), over the
     // nodes finite in both. Against the 361-node sweep (`scripts/compare_hj_reachability.py`)
-    // hj_reachability 0.7 (WENO5 / TVD-RK3, the clamp after every step) measured 0.047 / 0.059 /
-    // 0.066 s on scenario-1 / -2 / -3, ENO2 inside the discs 0.054 / 0.070 / 0.080, walls
-    // 0.048 / 0.051 / 0.065. Against the 721-node sweep here: walls 0.053 / 0.060 / 0.067, ENO2
-    // inside the discs 0.059 / 0.082 / 0.090, which the bound fails on scenario-2 and -3.
+    // hj_reachability 0.7 (WENO5 / TVD-RK3, Lax-Friedrichs, the clamp after every step)
+    // measured 0.047 / 0.059 / 0.066 s on scenario-1 / -2 / -3; ours with Lax-Friedrichs: ENO2
+    // inside the discs 0.054 / 0.070 / 0.080, walls 0.048 / 0.051 / 0.065; walls and Godunov
+    // (the default) 0.045 / 0.050 / 0.065. Against the 721-node sweep here: walls and Godunov
+    // 0.049 / 0.057 / 0.063, walls with Lax-Friedrichs 0.053 / 0.060 / 0.067, ENO2 inside the
+    // discs 0.059 / 0.082 / 0.090, which the bound fails on scenario-2 and -3.
     for name in neurohjr::scenario::BUILTIN_NAMES {
         let s = Scenario::builtin(name).unwrap();
         let fine = solve(&s, Method::Sweep, 721);

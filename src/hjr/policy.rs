@@ -27,6 +27,15 @@ pub struct PolicySettings {
     /// With a [`StallGuard`]: where the policy rocks on the spot, hold the command across the
     /// ridge of T it rocks on. Default false (the grid policy); NeuroHJR-T: true.
     pub ridge_hold: bool,
+    /// Where none of the nine [`BOX_CANDIDATES`] lowers T (the plain policy would stay), the
+    /// fallback also tries this many directions spread evenly round the box's edge and takes the
+    /// one that lowers T most, if any is safe. Beside a disc whose rim the descent would cut,
+    /// the nine are the tangent's neighbours 45° apart: the one inwards is unsafe, the one
+    /// outwards climbs, and the vehicle stayed there for good (the grid HJR, scenario-3, run 23
+    /// of `reproduce`'s interactive preset with Godunov flux: 255 s on one spot); a direction
+    /// near the tangent slides along the rim. Default 32; 0: the nine only (NeuroHJR-T, whose
+    /// [`StallGuard`] handles its stalls).
+    pub ring: usize,
 }
 
 impl Default for PolicySettings {
@@ -37,6 +46,7 @@ impl Default for PolicySettings {
             dip_tolerance: 0.0,
             level_tolerance: 0.0,
             ridge_hold: false,
+            ring: 32,
         }
     }
 }
@@ -195,6 +205,26 @@ fn judge(
             && best.is_none_or(|(bv, _)| v.0 < bv.0 - 1e-9 || (v.0 <= bv.0 + 1e-9 && v.1 < bv.1))
         {
             best = Some((v, u));
+        }
+    }
+    // None of the nine lowers T: the ring round the box's edge ([`PolicySettings::ring`]).
+    if settings.ring > 0 && best.is_none_or(|(v, _)| v.0 >= here) {
+        let mut slide: Option<(f64, Point)> = None;
+        for k in 0..settings.ring {
+            let a = std::f64::consts::TAU * k as f64 / settings.ring as f64;
+            let (c, s) = (a.cos(), a.sin());
+            let scale = dynamics.u_max / c.abs().max(s.abs());
+            let u = [c * scale, s * scale];
+            if !safe(u) || !no_climb(u) {
+                continue;
+            }
+            let v = field.time(probe(u));
+            if v < here && slide.is_none_or(|(b, _)| v < b) {
+                slide = Some((v, u));
+            }
+        }
+        if let Some((_, u)) = slide {
+            return (u, true);
         }
     }
     match best {

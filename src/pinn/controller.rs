@@ -350,6 +350,7 @@ impl Default for ReachControllerSettings {
                 dip_tolerance: 0.5,
                 level_tolerance: 0.1,
                 ridge_hold: true,
+                ring: 0,
                 ..Default::default()
             },
             switch_margin: 0.3,

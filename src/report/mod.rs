@@ -491,7 +491,8 @@ fn latency(mode: LatencyMode, per_unit: f64) -> Latency {
     }
 }
 
-fn salt(name: &str) -> u64 {
+/// The salt of world `name`'s perturbations ([`perturbation`], [`monte_carlo_run`]).
+pub fn salt(name: &str) -> u64 {
     name.bytes()
         .fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(u64::from(b)))
 }

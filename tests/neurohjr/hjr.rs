@@ -341,6 +341,7 @@ fn lookahead_policy() -> PolicySettings {
     PolicySettings {
         lookahead: 2.0,
         dip_tolerance: 0.5,
+        ring: 0,
         ..Default::default()
     }
 }

@@ -82,6 +82,50 @@ fn hjr_controller_reaches_every_builtin_safely() {
 }
 
 #[test]
+fn the_grid_policy_slides_along_a_rim_it_would_cut_instead_of_staying() {
+    // `reproduce`'s Monte Carlo, scenario-3, run 23 (its perturbed start and sensed discs): the
+    // grid HJR's descent at (30.93, 32.31) cuts the rim of the disc at (33.25, 34.11), the safe
+    // ones of the nine box candidates all climb, and the plain fallback stayed there until the
+    // 300 s timeout. With the ring of directions it slides along the rim and reaches the goal.
+    use neurohjr::hjr::PolicySettings;
+    use neurohjr::report::{ReproduceConfig, perturbation, salt};
+    let name = "scenario-3";
+    let s = Scenario::builtin(name).unwrap();
+    let cfg = ReproduceConfig::default();
+    let (start, sensed) = perturbation(&s, &cfg, salt(name), 23);
+    let run = |ring: usize| {
+        let settings = HjrControllerSettings {
+            policy: PolicySettings {
+                ring,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut c = HjrController::new(settings, Default::default());
+        let rc = RolloutConfig {
+            sensor_range: 5.0,
+            latency: Latency::Modeled(cfg.calibration.grid_s_per_unit),
+            ..Default::default()
+        };
+        rollout(&s, start, Some(&sensed), &mut c, &rc)
+    };
+    let plain = run(0).metrics;
+    println!("nine candidates: {plain:?}");
+    assert!(
+        !plain.reached,
+        "the replay no longer stalls the plain policy: {plain:?}"
+    );
+    let rec = run(PolicySettings::default().ring);
+    let m = &rec.metrics;
+    println!("with the ring: {m:?}");
+    assert!(m.reached && !m.collided, "{m:?}");
+    // As fast as the other runs of the table (48.4 ± 0.4 s), and never deeper into the rim
+    // than the plain policy went.
+    assert!(m.time_s < 50.0, "{m:?}");
+    assert!(m.min_clearance_m >= plain.min_clearance_m - 1e-9, "{m:?}");
+}
+
+#[test]
 fn unreachable_goal_ends_the_run_with_a_reason() {
     let s = crate::ringed_goal();
     let mut c = HjrController::new(

@@ -27,13 +27,15 @@ pub struct PolicySettings {
     /// With a [`StallGuard`]: where the policy rocks on the spot, hold the command across the
     /// ridge of T it rocks on. Default false (the grid policy); NeuroHJR-T: true.
     pub ridge_hold: bool,
-    /// Where none of the nine [`BOX_CANDIDATES`] lowers T (the plain policy would stay), the
-    /// fallback also tries this many directions spread evenly round the box's edge and takes the
-    /// one that lowers T most, if any is safe. Beside a disc whose rim the descent would cut,
-    /// the nine are the tangent's neighbours 45° apart: the one inwards is unsafe, the one
-    /// outwards climbs, and the vehicle stayed there for good (the grid HJR, scenario-3, run 23
-    /// of `reproduce`'s interactive preset with Godunov flux: 255 s on one spot); a direction
-    /// near the tangent slides along the rim. Default 32; 0: the nine only (NeuroHJR-T, whose
+    /// Where the fallback's best of the nine [`BOX_CANDIDATES`] is to stay (every safe move
+    /// climbs, or none is safe), it also tries this many directions spread evenly round the
+    /// box's edge and takes the safe one that lowers T most, if any. Beside a disc whose rim the
+    /// descent would cut, the nine are the tangent's neighbours 45° apart: the one inwards is
+    /// unsafe, the ones outwards climb, and the vehicle stayed there for good (the grid HJR,
+    /// scenario-3, run 23 of `reproduce`'s interactive preset with Godunov flux: 255 s on one
+    /// spot); a direction near the tangent slides along the rim. Only where it would stay: taking
+    /// a ring direction wherever none of the nine lowers T (instead of the least climb) made 5 of
+    /// 150 runs rock until the timeout. Default 32; 0: the nine only (NeuroHJR-T, whose
     /// [`StallGuard`] handles its stalls).
     pub ring: usize,
 }
@@ -207,8 +209,10 @@ fn judge(
             best = Some((v, u));
         }
     }
-    // None of the nine lowers T: the ring round the box's edge ([`PolicySettings::ring`]).
-    if settings.ring > 0 && best.is_none_or(|(v, _)| v.0 >= here) {
+    // The plain fallback would stand still (no safe move, or staying is its best): the ring
+    // round the box's edge ([`PolicySettings::ring`]). Only then: where the fallback's best is a
+    // move, even one that climbs, it is taken as before.
+    if settings.ring > 0 && best.is_none_or(|(_, u)| u == [0.0, 0.0]) {
         let mut slide: Option<(f64, Point)> = None;
         for k in 0..settings.ring {
             let a = std::f64::consts::TAU * k as f64 / settings.ring as f64;

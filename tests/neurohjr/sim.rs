@@ -123,6 +123,27 @@ fn the_grid_policy_slides_along_a_rim_it_would_cut_instead_of_staying() {
     // than the plain policy went.
     assert!(m.time_s < 50.0, "{m:?}");
     assert!(m.min_clearance_m >= plain.min_clearance_m - 1e-9, "{m:?}");
+    // Runs the ring must leave alone: taking a ring direction wherever none of the nine
+    // candidates lowers T (not only where the fallback would stay) made these rock until the
+    // timeout (305 m driven in 300 s).
+    use neurohjr::pinn::SwitchRule;
+    use neurohjr::report::{McMethod, monte_carlo_run};
+    for (name, k) in [("scenario-1", 38), ("scenario-2", 25), ("scenario-3", 4)] {
+        let s = Scenario::builtin(name).unwrap();
+        let rows = monte_carlo_run(
+            name,
+            &s,
+            None,
+            None,
+            &cfg,
+            5.0,
+            SwitchRule::Verge,
+            &[McMethod::Hjr],
+            k,
+        );
+        let m = &rows[0].metrics;
+        assert!(m.reached && m.time_s < 50.0, "{name} run {k}: {m:?}");
+    }
 }
 
 #[test]

@@ -5,7 +5,9 @@ mod levelset;
 mod policy;
 mod sweep;
 
-pub use policy::{BOX_CANDIDATES, HjrPolicy, PolicySettings, StallGuard, TimeField, box_control};
+pub use policy::{
+    BOX_CANDIDATES, HjrPolicy, PolicySettings, StallGuard, TimeField, box_control, box_ring,
+};
 
 use crate::dynamics::{chebyshev_time_to_disc, segment_unsafe_distance, unsafe_distance};
 use crate::scenario::{Point, Scenario};

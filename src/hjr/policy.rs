@@ -66,6 +66,18 @@ pub const BOX_CANDIDATES: [Point; 9] = [
     [0.0, 0.0],
 ];
 
+/// `n` directions evenly spaced round the circle from +x, each at the full box speed (scaled
+/// to |u|∞ = `u_max`): the ring the grid policy's fallback ([`PolicySettings::ring`]) and
+/// NeuroHJR's one-step safety check choose from.
+pub fn box_ring(n: usize, u_max: f64) -> impl Iterator<Item = Point> {
+    (0..n).map(move |k| {
+        let a = std::f64::consts::TAU * k as f64 / n as f64;
+        let (c, s) = (a.cos(), a.sin());
+        let scale = u_max / c.abs().max(s.abs());
+        [c * scale, s * scale]
+    })
+}
+
 /// A value grid turned into a feedback law.
 #[derive(Debug, Clone)]
 pub struct HjrPolicy {
@@ -214,11 +226,7 @@ fn judge(
     // move, even one that climbs, it is taken as before.
     if settings.ring > 0 && best.is_none_or(|(_, u)| u == [0.0, 0.0]) {
         let mut slide: Option<(f64, Point)> = None;
-        for k in 0..settings.ring {
-            let a = std::f64::consts::TAU * k as f64 / settings.ring as f64;
-            let (c, s) = (a.cos(), a.sin());
-            let scale = dynamics.u_max / c.abs().max(s.abs());
-            let u = [c * scale, s * scale];
+        for u in box_ring(settings.ring, dynamics.u_max) {
             if !safe(u) || !no_climb(u) {
                 continue;
             }

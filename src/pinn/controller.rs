@@ -201,9 +201,7 @@ pub fn safety_check(p: Point, u: Point, map: &Scenario, dynamics: &BoxDynamics) 
     // Closest in direction: the largest cosine with `u` (|u| is the same for every candidate,
     // so it is left out).
     let mut best: Option<(f64, Point)> = None;
-    for k in 0..CHECK_DIRECTIONS {
-        let a = std::f64::consts::TAU * k as f64 / CHECK_DIRECTIONS as f64;
-        let c = box_speed([a.cos(), a.sin()], dynamics.u_max);
+    for c in crate::hjr::box_ring(CHECK_DIRECTIONS, dynamics.u_max) {
         let score = (c[0] * u[0] + c[1] * u[1]) / c[0].hypot(c[1]);
         if safe(c) && best.is_none_or(|(b, _)| score > b) {
             best = Some((score, c));

@@ -39,7 +39,8 @@ enum Command {
         /// Grid method.
         #[arg(long, default_value = "sweep")]
         method: Method,
-        /// Nodes per axis.
+        /// Nodes along the world's longer side (the shorter side gets as many as keep the cells
+        /// square).
         #[arg(long, default_value_t = 181)]
         nodes: usize,
         /// Output CSV file.
@@ -106,7 +107,8 @@ enum Command {
         /// Model file from `train`.
         #[arg(long)]
         model: PathBuf,
-        /// Nodes per axis.
+        /// Nodes along the world's longer side (the shorter side gets as many as keep the cells
+        /// square).
         #[arg(long, default_value_t = 181)]
         nodes: usize,
         /// Output CSV file.
@@ -545,6 +547,8 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             let summary = serde_json::json!({
                 "method": method.name(),
                 "nodes": nodes,
+                "nx": v.grid.nx,
+                "ny": v.grid.ny,
                 "seconds": seconds,
                 "value_at_start": if at_start.is_finite() { serde_json::json!(at_start) } else { serde_json::json!("inf") },
             });
@@ -644,7 +648,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
                 return Err(format!("--nodes must be in 2..=4001, got {nodes}"));
             }
             check_writable(&out)?;
-            let grid = hjr::Grid::new(w.config.world, nodes);
+            let grid = hjr::Grid::uniform(w.config.world, nodes);
             let (values, _) = w.field(&grid);
             let v = hjr::ValueGrid {
                 grid,

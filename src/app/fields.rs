@@ -61,9 +61,17 @@ impl Fields {
         self.net_version += 1;
     }
 
-    /// The worker's T layer for world `version`.
-    pub fn set_grid_t(&mut self, version: u64, s: &Scenario, n: usize, values: &[Option<f32>]) {
-        if n < 2 || values.len() != n * n {
+    /// The worker's T layer for world `version`, on the solver's grid of `[nx, ny]` nodes (which
+    /// must be the grid [`Grid::uniform`] builds for this world: one that is not is dropped).
+    pub fn set_grid_t(
+        &mut self,
+        version: u64,
+        s: &Scenario,
+        n: [usize; 2],
+        values: &[Option<f32>],
+    ) {
+        let grid = Grid::uniform(s.world, n[0].max(n[1]));
+        if n[0] < 2 || n[1] < 2 || [grid.nx, grid.ny] != n || values.len() != grid.len() {
             return;
         }
         let values = values
@@ -73,7 +81,7 @@ impl Fields {
         self.grid_t = Some((
             version,
             ValueGrid {
-                grid: Grid::new(s.world, n),
+                grid,
                 values,
                 work: 0,
             },
@@ -139,7 +147,7 @@ impl NeuroHjrApp {
         }
         let key = (self.layer, self.scenario_version, f.net_version, f.n);
         if f.texture_key != Some(key) || f.texture.is_none() {
-            let (values, nx): (Vec<f64>, usize) = match self.layer {
+            let (values, nx, ny): (Vec<f64>, usize, usize) = match self.layer {
                 Layer::Error => (
                     f.v_net
                         .iter()
@@ -147,12 +155,13 @@ impl NeuroHjrApp {
                         .map(|(a, b)| (a - b).abs())
                         .collect(),
                     f.n,
+                    f.n,
                 ),
                 Layer::GridT => match &f.grid_t {
-                    Some((_, g)) => (g.values.clone(), g.grid.nx),
+                    Some((_, g)) => (g.values.clone(), g.grid.nx, g.grid.ny),
                     None => return None,
                 },
-                Layer::VTrue => (f.v_true.clone(), f.n),
+                Layer::VTrue => (f.v_true.clone(), f.n, f.n),
                 Layer::TError => match &f.grid_t {
                     Some((_, g)) => {
                         // The nodes of V_nn's field (as in `Fields::update`).
@@ -169,11 +178,11 @@ impl NeuroHjrApp {
                                 });
                             }
                         }
-                        (e, f.n)
+                        (e, f.n, f.n)
                     }
                     None => return None,
                 },
-                _ => (f.v_net.clone(), f.n),
+                _ => (f.v_net.clone(), f.n, f.n),
             };
             // Signed layers share V_true's symmetric range, so colours stay put while training.
             let range = if self.layer.diverging() {
@@ -181,7 +190,7 @@ impl NeuroHjrApp {
             } else {
                 heat::range_of(self.layer, &values)
             };
-            let img = heat::image(self.layer, &values, nx, nx, range);
+            let img = heat::image(self.layer, &values, nx, ny, range);
             let opts = egui::TextureOptions::LINEAR;
             let f = &mut self.fields;
             f.range = range;

@@ -408,6 +408,21 @@ impl NeuroHjrApp {
         !self.fields.v_net.is_empty()
     }
 
+    /// Shows the heat layer `layer` (what the layer selector does).
+    pub fn set_layer(&mut self, layer: Layer) {
+        self.layer = layer;
+    }
+
+    /// The node counts `[nx, ny]` of the grid T layer the worker sent for the current world,
+    /// if it has.
+    pub fn grid_t_nodes(&self) -> Option<[usize; 2]> {
+        self.fields
+            .grid_t
+            .as_ref()
+            .filter(|(v, _)| *v == self.scenario_version)
+            .map(|(_, g)| [g.grid.nx, g.grid.ny])
+    }
+
     /// The newest weights, if any.
     pub fn weights(&self) -> Option<&PinnWeights> {
         self.train.weights.as_ref()
@@ -633,10 +648,15 @@ impl NeuroHjrApp {
                     self.runs.take_run(kind, *record, live, weights_epoch);
                 }
             }
-            FromWorker::GridT { world, n, values } => {
+            FromWorker::GridT {
+                world,
+                nx,
+                ny,
+                values,
+            } => {
                 if world == self.scenario_version {
                     self.fields
-                        .set_grid_t(world, &self.state.scenario, n, &values);
+                        .set_grid_t(world, &self.state.scenario, [nx, ny], &values);
                 }
             }
             FromWorker::MonteCarlo {

@@ -227,7 +227,7 @@ pub fn run(
         }
         // One replan of the grid HJR controller (its own method and spacing, every obstacle
         // known).
-        let nodes = (s.world[0].max(s.world[1]) / replan.spacing).round() as usize + 1;
+        let nodes = crate::sim::replan_nodes(s.world, replan.spacing);
         let mut r = ScalingRow::timing("replan", "hjr", k, nodes);
         r.seed = cfg.seed;
         r.runs = 3;

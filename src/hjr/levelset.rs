@@ -662,7 +662,13 @@ pub(super) fn solve(s: &Scenario, settings: &SolveSettings, setup: Setup) -> Val
     let mut last_change = 0.0;
     let mut work = 0u64;
     let interior = (nx * ny) as u64;
-    while tau < settings.max_time && tau - last_change <= patience {
+    // The horizon: no path on the grid is longer than every node once (the solve stops long
+    // before, when nothing arrives for `patience`; the bound only keeps a 1000 m world's far
+    // nodes from being cut off at a fixed horizon).
+    let horizon = settings
+        .max_time
+        .max((nx * ny) as f64 * g.hx.max(g.hy) / settings.u_max);
+    while tau < horizon && tau - last_change <= patience {
         // The obstacle clamp after the step's last stage only, as hj_reachability's value
         // postprocessor (clamping every stage as well: mean |ΔT| beside the discs within 2 %,
         // the `wall` world's max 0.89 s against 0.49 s at 181 nodes).

@@ -100,7 +100,8 @@ pub enum SolveError {
 pub struct SolveSettings {
     /// The method.
     pub method: Method,
-    /// Nodes per axis (the same count on both axes; spacing W/(n−1), H/(n−1)). Default 181.
+    /// Nodes along the world's longer side; the shorter side gets as many as keep the cells
+    /// (nearly) square ([`Grid::uniform`]). Default 181.
     pub nodes: usize,
     /// Level set: spatial scheme. Default WENO5.
     pub spatial: Spatial,
@@ -112,8 +113,10 @@ pub struct SolveSettings {
     pub flux: Flux,
     /// Level set: CFL number. Default 0.5.
     pub cfl: f64,
-    /// Level set: largest time horizon, s; the solve also stops once the zero level set stops
-    /// moving. Default 1000.
+    /// Level set: time horizon, s, at least: the solve runs to the larger of this and the longest
+    /// path the grid can hold (every node once, `nx · ny · max(hx, hy) / u_max`), so that no
+    /// reachable node of a large world is cut off, and stops earlier, as it always does, once
+    /// the zero level set stops moving. Default 1000.
     pub max_time: f64,
     /// Control bound per axis, m/s. Default 1.
     pub u_max: f64,
@@ -184,6 +187,26 @@ impl Grid {
             ny: n,
             hx: world[0] / (n - 1) as f64,
             hy: world[1] / (n - 1) as f64,
+        }
+    }
+
+    /// The grid of (nearly) square cells with `nodes` along the world's longer side: the shorter
+    /// side gets as many nodes as make its spacing closest to the longer side's (at least 3), so
+    /// a 90 m × 30 m world at 181 nodes is 181 × 61 nodes of 0.5 m. The same as
+    /// [`Grid::new`] for a square world. This is the grid of [`solve`]: a square node count
+    /// over an elongated world would make the cells thin, and the level set's time step, set
+    /// by the smaller spacing, as small (400 m × 20 m at 401 nodes: 1 m × 0.05 m cells).
+    pub fn uniform(world: Point, nodes: usize) -> Self {
+        let n = nodes.max(2);
+        let (long, short) = (world[0].max(world[1]), world[0].min(world[1]));
+        let ratio = if long > 0.0 { short / long } else { 1.0 };
+        let m = (((n - 1) as f64 * ratio).round() as usize + 1).clamp(3.min(n), n);
+        let (nx, ny) = if world[0] >= world[1] { (n, m) } else { (m, n) };
+        Self {
+            nx,
+            ny,
+            hx: world[0] / (nx - 1) as f64,
+            hy: world[1] / (ny - 1) as f64,
         }
     }
 
@@ -406,7 +429,7 @@ pub(crate) struct Setup {
 /// Classifies the nodes: unsafe nodes, and the goal band (nodes within 1.5 cells of the goal disc
 /// whose straight segment to the goal is clear) initialised with the exact obstacle-free time.
 pub(crate) fn setup(s: &Scenario, settings: &SolveSettings) -> Setup {
-    let grid = Grid::new(s.world, settings.nodes);
+    let grid = Grid::uniform(s.world, settings.nodes);
     let rd = s.unsafe_radius();
     let band = 1.5 * grid.hx.max(grid.hy);
     let mut unsafe_node = vec![false; grid.len()];

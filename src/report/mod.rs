@@ -656,7 +656,7 @@ pub fn reduction_pct(neurohjr: f64, hjr: f64) -> Option<f64> {
 
 /// V_nn against V_true and the network's control against the grid-optimal control.
 pub fn accuracy(name: &str, s: &Scenario, w: &PinnWeights, nodes: usize, clip: f64) -> AccuracyRow {
-    let grid = hjr::Grid::new(s.world, nodes);
+    let grid = hjr::Grid::uniform(s.world, nodes);
     let (mut sum, mut max, mut inter, mut union) = (0.0, 0.0f64, 0usize, 0usize);
     let t = hjr::solve(s, &SolveSettings::new(Method::Sweep, nodes)).ok();
     let policy = t.map(|value| HjrPolicy {

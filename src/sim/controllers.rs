@@ -43,8 +43,9 @@ impl Controller for StraightController {
 pub struct HjrControllerSettings {
     /// Grid method. Default level set (the paper's conventional solver).
     pub method: Method,
-    /// Grid spacing, metres (coarser where the world would need more than [`MAX_REPLAN_NODES`]
-    /// per axis). Default 0.5.
+    /// Grid spacing, metres, of square cells: finer in a world under 20 cells long, coarser
+    /// where the world would need more than [`MAX_REPLAN_NODES`]² nodes ([`replan_nodes`]).
+    /// Default 0.5 (the paper's 45 m world: 91 nodes a side).
     pub spacing: f64,
     /// Policy dead band. Default 0.05.
     pub policy: PolicySettings,
@@ -60,8 +61,34 @@ impl Default for HjrControllerSettings {
     }
 }
 
-/// Largest grid, nodes per axis, of one replan of [`HjrController`].
+/// Largest grid of one replan of [`HjrController`]: at most this squared, nodes in all.
 pub const MAX_REPLAN_NODES: usize = 401;
+
+/// Nodes along the longer side of a replan's grid ([`crate::hjr::Grid::uniform`], square cells)
+/// for a world of size `world`: cells of `spacing`, finer in a world too small for 20 of them
+/// along its longer side, coarser where that would be more than [`MAX_REPLAN_NODES`]² nodes in
+/// all. The paper's 45 m world at 0.5 m: 91 × 91 nodes; a 400 m × 20 m corridor: 801 × 41
+/// (a square count, as before, made it 401 × 401 of 1 m × 0.05 m cells, and each level-set
+/// replan ≈ 70 s); a 1000 m square world: 401 × 401; a 1 m world: 21 × 21 (3 × 3 before, which
+/// found the goal unreachable from the start). Finer cells where the discs are small were
+/// tried and not kept: on 43 discs of R_d 0.5 m and on a line of 60 of R_d 0.15 m (45 m world)
+/// the runs were the same within 0.3 s at 8–58 × the compute time, the policy's safety check
+/// against the true discs doing the rest.
+pub fn replan_nodes(world: Point, spacing: f64) -> usize {
+    let long = world[0].max(world[1]);
+    let short = world[0].min(world[1]);
+    let mut h = spacing.min(long / 20.0);
+    if !(h > 0.0 && h.is_finite()) {
+        h = long / 20.0;
+    }
+    let budget = (MAX_REPLAN_NODES * MAX_REPLAN_NODES) as f64;
+    let cells = (long / h + 1.0) * (short / h + 1.0);
+    if cells > budget {
+        // Both counts shrink by the same factor; 1 % more keeps the +1 nodes under the budget.
+        h *= (cells / budget).sqrt() * 1.01;
+    }
+    (((long / h).round() as usize).saturating_add(1)).clamp(3, 4001)
+}
 
 /// Conventional HJR: re-solves T on a coarse grid with the known obstacles whenever the map
 /// changes, then follows u*.
@@ -108,12 +135,7 @@ impl Controller for HjrController {
         let mut replanned = false;
         let mut work = 0;
         if self.policy.is_none() || obs.map_version != self.version {
-            let longest = obs.map.world[0].max(obs.map.world[1]);
-            // At most MAX_REPLAN_NODES per axis: a large world gets a coarser grid rather than
-            // a replan of millions of nodes (the paper's 45 m world: 91 nodes at 0.5 m).
-            let nodes = ((longest / self.settings.spacing).round() as usize)
-                .saturating_add(1)
-                .clamp(3, MAX_REPLAN_NODES);
+            let nodes = replan_nodes(obs.map.world, self.settings.spacing);
             let mut st = SolveSettings::new(self.settings.method, nodes);
             st.u_max = self.dynamics.u_max;
             // Settings built here are always valid; fall back to holding still if not.

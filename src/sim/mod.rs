@@ -5,7 +5,9 @@ pub(crate) mod controllers;
 mod rollout;
 mod sensor;
 
-pub use controllers::{HjrController, HjrControllerSettings, MAX_REPLAN_NODES, StraightController};
+pub use controllers::{
+    HjrController, HjrControllerSettings, MAX_REPLAN_NODES, StraightController, replan_nodes,
+};
 pub use rollout::{
     Latency, Metrics, Reason, Rollout, RolloutConfig, RunEvent, RunRecord, TraceStep, rollout,
 };

@@ -27,7 +27,8 @@ pub struct RolloutConfig {
     pub dynamics: BoxDynamics,
     /// Sensor range ρ, metres. Default 5.
     pub sensor_range: f64,
-    /// Time limit, s. Default 300.
+    /// Time limit, s, of a run in a world up to the paper's 45 m × 45 m at u_max 1 m/s; a larger
+    /// world, or a slower vehicle, scales it ([`RolloutConfig::time_limit`]). Default 300.
     pub max_time: f64,
     /// Compute-latency model. Default none.
     pub latency: Latency,
@@ -40,6 +41,21 @@ impl Default for RolloutConfig {
             sensor_range: 5.0,
             max_time: 300.0,
             latency: Latency::None,
+        }
+    }
+}
+
+impl RolloutConfig {
+    /// The time limit of a run in a world of size `world`: `max_time` × max(1, (W + H) /
+    /// (90 m · u_max)), the half-perimeter against the paper world's 90 m at 1 m/s, so a 400 m
+    /// corridor gets 1400 s where 300 s could not cover its length. Never shorter than
+    /// `max_time`.
+    pub fn time_limit(&self, world: Point) -> f64 {
+        let scale = (world[0] + world[1]) / (90.0 * self.dynamics.u_max);
+        if scale.is_finite() {
+            self.max_time * scale.max(1.0)
+        } else {
+            self.max_time
         }
     }
 }
@@ -284,7 +300,7 @@ impl Rollout {
         let (world, cfg, m) = (&self.world, &self.cfg, &mut self.m);
         let r = world.obstacle_radius;
         let rd = world.unsafe_radius();
-        if self.t >= cfg.max_time {
+        if self.t >= cfg.time_limit(world.world) {
             m.reason = Some(Reason::Timeout);
             self.done = true;
             return;

@@ -464,7 +464,8 @@ impl Engine {
                             .collect();
                         self.out.push(FromWorker::GridT {
                             world: world.version,
-                            n: v.grid.nx,
+                            nx: v.grid.nx,
+                            ny: v.grid.ny,
                             values,
                         });
                     }

@@ -23,7 +23,8 @@ pub struct RunSettings {
     pub sensor_range: f64,
     /// Charge the measured compute time as a hold (else motion time only). Default off.
     pub latency_measured: bool,
-    /// Time limit of one run, s. Default 300.
+    /// Time limit of one run, s, in the paper's 45 m world (a larger world scales it:
+    /// [`crate::sim::RolloutConfig::time_limit`]). Default 300.
     pub max_time: f64,
     /// Recompute the routes by themselves: NeuroHJR's on every weights snapshot, the others on
     /// every edit. Default on.
@@ -213,12 +214,15 @@ pub enum FromWorker {
         /// The run.
         record: Box<RunRecord>,
     },
-    /// The grid minimum-time layer (sweep solver): T at n × n nodes, `None` where infinite.
+    /// The grid minimum-time layer (sweep solver): T at nx × ny nodes of the solver's grid
+    /// ([`crate::hjr::Grid::uniform`]), row by row, `None` where infinite.
     GridT {
         /// World version.
         world: u64,
-        /// Nodes per axis.
-        n: usize,
+        /// Nodes along x.
+        nx: usize,
+        /// Nodes along y.
+        ny: usize,
         /// T, s.
         values: Vec<Option<f32>>,
     },

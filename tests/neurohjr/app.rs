@@ -514,3 +514,24 @@ fn a_pinch_zooms_the_world_around_the_fingers_and_a_hostile_factor_is_ignored() 
         assert!((r.width() - after).abs() < 1e-3, "{z}: {r:?}");
     }
 }
+
+#[test]
+fn an_elongated_world_gets_its_grid_t_layer_on_square_cells() {
+    // The worker's T layer comes on the solver's grid (181 × 61 nodes for 90 m × 30 m), and the
+    // app takes it: a square n × n layer was all it accepted before.
+    let mut shared = SharedState::default();
+    shared.scenario.world = [90.0, 30.0];
+    shared.scenario.start = [2.0, 15.0];
+    shared.scenario.goal = [85.0, 15.0];
+    shared.scenario.obstacles = vec![[40.0, 15.0]];
+    let mut app =
+        NeuroHjrApp::with_state(String::new(), format!("#s={}", shared.encode()), None, None);
+    assert_eq!(app.state().scenario.world, [90.0, 30.0]);
+    app.set_layer(neurohjr::app::Layer::GridT);
+    let mut h = Harness::new(app);
+    assert!(
+        frames_until(&mut h, 2000, |a| a.grid_t_nodes().is_some()),
+        "no T layer"
+    );
+    assert_eq!(h.app.grid_t_nodes(), Some([181, 61]));
+}

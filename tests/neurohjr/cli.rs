@@ -69,6 +69,10 @@ fn scenario_solve_simulate_round_trip() {
     ]);
     assert_eq!(summary["method"], "sweep");
     assert_eq!(summary["nodes"], 91);
+    assert_eq!(
+        (summary["nx"].as_u64(), summary["ny"].as_u64()),
+        (Some(91), Some(91))
+    );
     assert!(summary["seconds"].as_f64().unwrap() >= 0.0);
     assert!(summary["value_at_start"].as_f64().unwrap() > 38.0);
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -651,4 +655,54 @@ fn hostile_files_are_refused_with_one_line_naming_the_file() {
             refused_in_one_line(&args, word);
         }
     }
+}
+
+#[test]
+fn solve_and_value_write_an_elongated_world_on_the_same_square_cells() {
+    // 60 m × 20 m at 91 nodes: 91 columns (x) by 31 lines (y) of 0.67 m, both commands.
+    let s = tmp("long.json");
+    std::fs::write(
+        &s,
+        r#"{"world":[60,20],"start":[2,10],"goal":[55,10],"obstacles":[[30,10]]}"#,
+    )
+    .unwrap();
+    let csv = tmp("long-t.csv");
+    let summary = neurohjr_json(&[
+        &"solve",
+        &"--nodes",
+        &"91",
+        &"--scenario",
+        &s,
+        &"--out",
+        &csv,
+    ]);
+    assert_eq!(
+        (summary["nx"].as_u64(), summary["ny"].as_u64()),
+        (Some(91), Some(31))
+    );
+    let shape = |path: &std::path::Path| {
+        let text = std::fs::read_to_string(path).unwrap();
+        let cols: Vec<usize> = text.lines().map(|l| l.split(',').count()).collect();
+        (
+            cols.len(),
+            cols.iter().copied().max().unwrap_or(0),
+            cols.iter().copied().min().unwrap_or(0),
+        )
+    };
+    assert_eq!(shape(&csv), (31, 91, 91));
+    let m = tmp("long-m.json");
+    neurohjr_ok(&[
+        &"train",
+        &"--preset",
+        &"interactive",
+        &"--epochs",
+        &"3",
+        &"--scenario",
+        &s,
+        &"--out",
+        &m,
+    ]);
+    let v = tmp("long-v.csv");
+    neurohjr_ok(&[&"value", &"--nodes", &"91", &"--model", &m, &"--out", &v]);
+    assert_eq!(shape(&v), (31, 91, 91));
 }

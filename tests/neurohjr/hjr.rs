@@ -511,3 +511,106 @@ fn a_hold_across_a_ridge_ends_the_rocking_of_the_plain_policy() {
         Ridge.time(start)
     );
 }
+
+#[test]
+fn an_elongated_world_gets_square_cells() {
+    // `Grid::uniform`, the solvers' grid: the square world's is `Grid::new`'s; 90 m × 30 m at
+    // 181 nodes is 181 × 61 of 0.5 m, and a tall world the other way round.
+    assert_eq!(
+        Grid::uniform([45.0, 45.0], 181),
+        Grid::new([45.0, 45.0], 181)
+    );
+    let g = Grid::uniform([90.0, 30.0], 181);
+    assert_eq!((g.nx, g.ny), (181, 61));
+    assert!((g.hx - 0.5).abs() < 1e-12 && (g.hy - 0.5).abs() < 1e-12);
+    let g = Grid::uniform([30.0, 90.0], 181);
+    assert_eq!((g.nx, g.ny), (61, 181));
+    // Any size: `nodes` along the longer side, at least 3 along the shorter, and the cells'
+    // sides within 1 / (2 (m − 1)) of each other where m is not held up at 3.
+    for (w, h, n) in [
+        (45.0, 17.3, 91),
+        (1000.0, 50.0, 46),
+        (3.0, 1.0, 3),
+        (37.1, 20.9, 181),
+        (20.0, 400.0, 401),
+        (1.0, 1.0, 21),
+    ] {
+        let g = Grid::uniform([w, h], n);
+        let (long, short) = (g.nx.max(g.ny), g.nx.min(g.ny));
+        assert_eq!(long, n, "{w} × {h}");
+        assert!(short >= 3, "{w} × {h}");
+        assert!(
+            (g.node(g.nx - 1, g.ny - 1)[0] - w).abs() < 1e-9,
+            "the grid spans the world"
+        );
+        assert!(
+            (g.node(g.nx - 1, g.ny - 1)[1] - h).abs() < 1e-9,
+            "the grid spans the world"
+        );
+        if (n - 1) as f64 * w.min(h) / w.max(h) >= 1.5 {
+            let rel = (g.hx - g.hy).abs() / g.hx.max(g.hy);
+            assert!(rel <= 0.5 / (short - 1) as f64 + 1e-12, "{w} × {h}: {g:?}");
+        }
+    }
+}
+
+#[test]
+fn both_methods_stay_exact_in_free_space_on_an_elongated_world() {
+    // 120 m × 20 m, the goal near one end: the sweep is exact for box control on square cells
+    // (on the square count's 0.67 m × 0.11 m cells it was not), and the level set is as close
+    // as on the paper's square world at the same spacing (0.5 m: max 0.65 s, mean 0.20 s there;
+    // measured here max 0.445 s, mean 0.254 s: the error grows along the front's flat sides with
+    // the distance, up to 108 m here against 40 m there).
+    let s = Scenario {
+        world: [120.0, 20.0],
+        start: [2.0, 10.0],
+        goal: [110.0, 12.0],
+        ..Scenario::default()
+    };
+    s.validate().unwrap();
+    let v = solve(&s, Method::Sweep, 241);
+    assert_eq!((v.grid.nx, v.grid.ny), (241, 41));
+    let (max, _) = errors(&s, &v);
+    assert!(max < 1e-9, "sweep: max error {max}");
+    let v = solve(&s, Method::Levelset, 241);
+    let (max, mean) = errors(&s, &v);
+    println!("levelset 241 × 41: max {max:.3} mean {mean:.3}");
+    assert!(max < 0.6 && mean < 0.3, "levelset: max {max}, mean {mean}");
+}
+
+#[test]
+fn the_level_set_reaches_the_far_corner_of_a_large_slow_world() {
+    // 1000 m at u_max 0.5: T reaches ≈ 2000 s, past the default horizon of 1000 s, which cut
+    // the far nodes off (∞) before the horizon grew with the grid.
+    let s = Scenario {
+        world: [1000.0, 1000.0],
+        start: [5.0, 5.0],
+        goal: [990.0, 990.0],
+        goal_radius: 5.0,
+        ..Scenario::default()
+    };
+    s.validate().unwrap();
+    let mut st = SolveSettings::new(Method::Levelset, 201);
+    st.u_max = 0.5;
+    let v = hjr::solve(&s, &st).unwrap();
+    let g = v.grid;
+    let mut max_rel = 0.0f64;
+    for j in 0..g.ny {
+        for i in 0..g.nx {
+            let exact = chebyshev_time_to_disc(g.node(i, j), s.goal, s.goal_radius, 0.5);
+            let t = v.at(i, j);
+            assert!(t.is_finite(), "node ({i}, {j}) cut off: exact {exact:.1} s");
+            if exact >= 200.0 {
+                max_rel = max_rel.max((t - exact).abs() / exact);
+            }
+        }
+    }
+    // Measured at 201 nodes (5 m cells): 2.7 % at most where T ≥ 200 s, T(0, 0) 1988.4 s
+    // against 1970 exact.
+    println!(
+        "1000 m, u_max 0.5: max relative error {max_rel:.4} where T ≥ 200 s, T(0, 0) {:.1}",
+        v.interpolate([0.0, 0.0])
+    );
+    assert!(v.interpolate([0.0, 0.0]) > 1900.0);
+    assert!(max_rel < 0.04, "{max_rel}");
+}

@@ -252,7 +252,7 @@ fn a_rollout_in_slices_is_the_rollout_in_one_go() {
 #[test]
 fn a_large_world_replans_on_a_bounded_grid() {
     // 1000 m × 1000 m (the largest world allowed) at 0.5 m would be 2001² nodes a replan; the
-    // controller coarsens to MAX_REPLAN_NODES per axis and still reaches the goal.
+    // controller coarsens to MAX_REPLAN_NODES² nodes and still reaches the goal.
     use neurohjr::sim::{HjrController, HjrControllerSettings, MAX_REPLAN_NODES};
     let s = Scenario {
         world: [1000.0, 1000.0],
@@ -305,5 +305,99 @@ fn records_written_under_the_old_safety_check_names_still_load() {
     for name in ["\"safety_check\"", "\"vetoed\"", "\"shield\""] {
         let m: Mode = serde_json::from_str(name).expect("the mode loads");
         assert_eq!(m, Mode::SafetyCheck, "{name}");
+    }
+}
+
+#[test]
+fn a_replan_grid_has_square_cells_within_a_node_budget() {
+    use neurohjr::hjr::Grid;
+    // The paper's world at 0.5 m: 91 a side, as always.
+    assert_eq!(replan_nodes([45.0, 45.0], 0.5), 91);
+    // A corridor keeps its 0.5 m cells along both sides (801 × 41), a 1 m world gets 21 nodes
+    // (the square count gave 3, and the goal was unreachable from the start), and no world
+    // needs more than MAX_REPLAN_NODES² nodes.
+    let g = Grid::uniform([400.0, 20.0], replan_nodes([400.0, 20.0], 0.5));
+    assert_eq!((g.nx, g.ny), (801, 41));
+    assert_eq!(replan_nodes([1.0, 1.0], 0.5), 21);
+    let budget = MAX_REPLAN_NODES * MAX_REPLAN_NODES;
+    for world in [
+        [1000.0, 1000.0],
+        [1000.0, 50.0],
+        [50.0, 1000.0],
+        [700.0, 300.0],
+    ] {
+        let g = Grid::uniform(world, replan_nodes(world, 0.5));
+        assert!(g.len() <= budget, "{world:?}: {g:?}");
+        assert!(
+            g.len() >= budget * 9 / 10,
+            "{world:?}: coarser than it needs, {g:?}"
+        );
+        assert!(
+            (g.hx - g.hy).abs() <= 0.05 * g.hx.max(g.hy),
+            "{world:?}: {g:?}"
+        );
+    }
+}
+
+#[test]
+fn the_time_limit_grows_with_the_world_and_a_corridor_run_reaches() {
+    // 300 s in the paper's world (and in any smaller one), × (W + H) / 90 m beyond.
+    let cfg = RolloutConfig::default();
+    assert_eq!(cfg.time_limit([45.0, 45.0]), 300.0);
+    assert_eq!(cfg.time_limit([5.0, 5.0]), 300.0);
+    assert!((cfg.time_limit([400.0, 20.0]) - 1400.0).abs() < 1e-9);
+    // A 400 m corridor takes ≈ 400 s: past the paper's 300 s, inside its own limit. The grid
+    // HJR drives it round three discs (its replans on 801 × 41 nodes; on the square count's
+    // 401 × 401 thin cells a level-set replan took ≈ 70 s).
+    let s = Scenario {
+        world: [400.0, 20.0],
+        start: [2.0, 10.0],
+        goal: [398.0, 10.0],
+        obstacles: vec![[100.0, 10.0], [200.0, 8.0], [300.0, 12.0]],
+        ..Scenario::default()
+    };
+    s.validate().unwrap();
+    let settings = HjrControllerSettings {
+        method: Method::Sweep,
+        ..Default::default()
+    };
+    let mut c = HjrController::new(settings, Default::default());
+    let rec = rollout(&s, s.start, None, &mut c, &cfg);
+    assert!(
+        rec.metrics.reached && !rec.metrics.violated,
+        "{:?}",
+        rec.metrics
+    );
+    assert!(rec.metrics.time_s > 300.0, "{:?}", rec.metrics);
+    let c = c.value().expect("a plan").grid;
+    assert_eq!((c.nx, c.ny), (801, 41));
+}
+
+#[test]
+fn the_grid_hjr_reaches_the_goal_of_a_one_metre_world() {
+    // R 0.1 m, δ 0.05 m, one disc on the diagonal: the 3 × 3 replan grid of a square count at
+    // 0.5 m called the goal unreachable at the start; 21 × 21 nodes drive round the disc.
+    let s = Scenario {
+        world: [1.0, 1.0],
+        start: [0.1, 0.1],
+        goal: [0.9, 0.9],
+        goal_radius: 0.05,
+        obstacle_radius: 0.1,
+        safety_margin: 0.05,
+        obstacles: vec![[0.5, 0.5]],
+    };
+    s.validate().unwrap();
+    for method in [Method::Sweep, Method::Levelset] {
+        let settings = HjrControllerSettings {
+            method,
+            ..Default::default()
+        };
+        let mut c = HjrController::new(settings, Default::default());
+        let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
+        assert!(
+            rec.metrics.reached && !rec.metrics.violated,
+            "{method:?}: {:?}",
+            rec.metrics
+        );
     }
 }

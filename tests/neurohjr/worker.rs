@@ -133,8 +133,9 @@ fn every_message_round_trips_through_json() {
         },
         FromWorker::GridT {
             world: 2,
-            n: 2,
-            values: vec![Some(1.5), None, Some(0.0), Some(2.0)],
+            nx: 3,
+            ny: 2,
+            values: vec![Some(1.5), None, Some(0.0), Some(2.0), None, Some(3.0)],
         },
         FromWorker::MonteCarlo {
             world: 2,
@@ -304,13 +305,16 @@ fn the_grid_layer_follows_the_edits() {
     let t1 = out.iter().find_map(|m| match m {
         FromWorker::GridT {
             world: 1,
-            n,
+            nx,
+            ny,
             values,
-        } => Some((*n, values.clone())),
+        } => Some((*nx, *ny, values.clone())),
         _ => None,
     });
-    let (n, v1) = t1.expect("a T layer for world 1");
-    assert_eq!(v1.len(), n * n);
+    let (nx, ny, v1) = t1.expect("a T layer for world 1");
+    // The square world's grid is square, 46 nodes a side.
+    assert_eq!((nx, ny), (46, 46));
+    assert_eq!(v1.len(), nx * ny);
     // Nodes inside unsafe discs are infinite (None); T ≥ 0 elsewhere.
     assert!(v1.iter().any(Option::is_none));
     assert!(v1.iter().flatten().all(|t| *t >= 0.0));

@@ -10,8 +10,8 @@ use crate::worker::{FIELD_IDLE, NetField};
 /// The cached fields.
 #[derive(Default)]
 pub struct Fields {
-    /// Nodes per axis of `v_net` and `v_true`.
-    pub n: usize,
+    /// Nodes `[nx, ny]` of `v_net` and `v_true` (square cells: [`Grid::with_budget`]).
+    pub n: [usize; 2],
     /// V_nn (empty without a network).
     pub v_net: Vec<f64>,
     /// u_nn.
@@ -26,13 +26,13 @@ pub struct Fields {
     pub kind: crate::pinn::ValueKind,
     /// Bumped when V_nn changes.
     net_version: u64,
-    /// (scenario version, n) V_true was computed for.
-    true_key: (u64, usize),
+    /// (scenario version, nodes) V_true was computed for.
+    true_key: (u64, [usize; 2]),
     /// (V_nn version, scenario version) the contour was traced for (an empty contour is a
     /// result too: a network that is positive everywhere).
     contour_key: Option<(u64, u64)>,
     texture: Option<egui::TextureHandle>,
-    texture_key: Option<(Layer, u64, u64, usize)>,
+    texture_key: Option<(Layer, u64, u64, [usize; 2])>,
     /// Colour range of the current texture.
     pub range: (f64, f64),
 }
@@ -40,11 +40,12 @@ pub struct Fields {
 impl Fields {
     /// A snapshot's field.
     pub fn set_net(&mut self, f: NetField, version: u64, kind: crate::pinn::ValueKind) {
-        if f.n < 2 || f.v.len() != f.n * f.n || f.u.len() != f.n * f.n {
+        let len = f.nx.saturating_mul(f.ny);
+        if f.nx < 2 || f.ny < 2 || f.v.len() != len || f.u.len() != len {
             return;
         }
         self.kind = kind;
-        self.n = f.n;
+        self.n = [f.nx, f.ny];
         self.v_net = f.v.iter().map(|v| f64::from(*v)).collect();
         self.u_net =
             f.u.iter()
@@ -61,8 +62,8 @@ impl Fields {
         self.net_version += 1;
     }
 
-    /// The worker's T layer for world `version`, on the solver's grid of `[nx, ny]` nodes (which
-    /// must be the grid [`Grid::uniform`] builds for this world: one that is not is dropped).
+    /// The worker's T layer for world `version`, on the solver's grid of `[nx, ny]` nodes
+    /// ([`Grid::uniform`]; a layer whose length is not nx · ny is dropped).
     pub fn set_grid_t(
         &mut self,
         version: u64,
@@ -70,8 +71,8 @@ impl Fields {
         n: [usize; 2],
         values: &[Option<f32>],
     ) {
-        let grid = Grid::uniform(s.world, n[0].max(n[1]));
-        if n[0] < 2 || n[1] < 2 || [grid.nx, grid.ny] != n || values.len() != grid.len() {
+        let grid = Grid::sized(s.world, n);
+        if n[0] < 2 || n[1] < 2 || values.len() != n[0].saturating_mul(n[1]) {
             return;
         }
         let values = values
@@ -91,11 +92,12 @@ impl Fields {
     /// Recomputes V_true and the contour when their inputs changed.
     pub fn update(&mut self, s: &Scenario, version: u64, clip: f64) {
         if self.v_net.is_empty() {
-            self.n = FIELD_IDLE;
+            let g = Grid::with_budget(s.world, FIELD_IDLE);
+            self.n = [g.nx, g.ny];
         }
         let n = self.n;
         if self.true_key != (version, n) {
-            let grid = Grid::new(s.world, n);
+            let grid = Grid::sized(s.world, n);
             let mut vt = Vec::with_capacity(grid.len());
             for j in 0..grid.ny {
                 for i in 0..grid.nx {
@@ -111,7 +113,7 @@ impl Fields {
         } else if self.contour_key != Some((self.net_version, version)) {
             self.contour_key = Some((self.net_version, version));
             let vg = ValueGrid {
-                grid: Grid::new(s.world, n),
+                grid: Grid::sized(s.world, n),
                 values: std::mem::take(&mut self.v_net),
                 work: 0,
             };
@@ -154,18 +156,18 @@ impl NeuroHjrApp {
                         .zip(&f.v_true)
                         .map(|(a, b)| (a - b).abs())
                         .collect(),
-                    f.n,
-                    f.n,
+                    f.n[0],
+                    f.n[1],
                 ),
                 Layer::GridT => match &f.grid_t {
                     Some((_, g)) => (g.values.clone(), g.grid.nx, g.grid.ny),
                     None => return None,
                 },
-                Layer::VTrue => (f.v_true.clone(), f.n, f.n),
+                Layer::VTrue => (f.v_true.clone(), f.n[0], f.n[1]),
                 Layer::TError => match &f.grid_t {
                     Some((_, g)) => {
                         // The nodes of V_nn's field (as in `Fields::update`).
-                        let grid = Grid::new(self.state.scenario.world, f.n);
+                        let grid = Grid::sized(self.state.scenario.world, f.n);
                         let mut e = Vec::with_capacity(f.v_net.len());
                         for j in 0..grid.ny {
                             for i in 0..grid.nx {
@@ -178,11 +180,11 @@ impl NeuroHjrApp {
                                 });
                             }
                         }
-                        (e, f.n, f.n)
+                        (e, f.n[0], f.n[1])
                     }
                     None => return None,
                 },
-                _ => (f.v_net.clone(), f.n, f.n),
+                _ => (f.v_net.clone(), f.n[0], f.n[1]),
             };
             // Signed layers share V_true's symmetric range, so colours stay put while training.
             let range = if self.layer.diverging() {

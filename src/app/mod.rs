@@ -423,6 +423,11 @@ impl NeuroHjrApp {
             .map(|(_, g)| [g.grid.nx, g.grid.ny])
     }
 
+    /// The node counts `[nx, ny]` of the network's field (V_nn, u_nn), if one is shown.
+    pub fn network_field_nodes(&self) -> Option<[usize; 2]> {
+        (!self.fields.v_net.is_empty()).then_some(self.fields.n)
+    }
+
     /// The newest weights, if any.
     pub fn weights(&self) -> Option<&PinnWeights> {
         self.train.weights.as_ref()

@@ -173,13 +173,15 @@ pub fn world_view(app: &mut NeuroHjrApp, ui: &mut Ui, ctx: &egui::Context) {
         }
     }
     if app.overlays().1 && !app.fields().u_net.is_empty() {
-        let n = app.fields().n;
-        let step = (n / 16).max(1);
-        let g = crate::hjr::Grid::new(s.world, n);
+        let [nx, ny] = app.fields().n;
+        let step = (nx.max(ny) / 16).max(1);
+        let g = crate::hjr::Grid::sized(s.world, [nx, ny]);
         let stroke = Stroke::new(1.0, Color32::from_rgb(20, 20, 20));
-        for j in (step / 2..n).step_by(step) {
-            for i in (step / 2..n).step_by(step) {
-                let u = app.fields().u_net[j * n + i];
+        for j in (step / 2..ny).step_by(step) {
+            for i in (step / 2..nx).step_by(step) {
+                let Some(&u) = app.fields().u_net.get(j * nx + i) else {
+                    continue;
+                };
                 let p = g.node(i, j);
                 let v = Vec2::new(u[0] as f32, -u[1] as f32) * xf.len(1.0);
                 painter.arrow(xf.to_screen(p), v, stroke);

@@ -210,6 +210,32 @@ impl Grid {
         }
     }
 
+    /// The grid of (nearly) square cells with about `n`² nodes in all, the cost of an `n` × `n`
+    /// grid spread over the world's shape: the app's network field (128² nodes; a 400 m × 20 m
+    /// corridor gets 569 × 29 where an `n` × `n` grid had 3.1 m × 0.16 m cells). The same as
+    /// [`Grid::new`] for a square world.
+    pub fn with_budget(world: Point, n: usize) -> Self {
+        let (long, short) = (world[0].max(world[1]), world[0].min(world[1]));
+        let aspect = if short > 0.0 && long.is_finite() {
+            long / short
+        } else {
+            1.0
+        };
+        let nodes = ((n.max(2) - 1) as f64 * aspect.sqrt()).round() as usize + 1;
+        Self::uniform(world, nodes.min(4001))
+    }
+
+    /// The grid of `[nx, ny]` nodes over a world of size `world` (each count at least 2).
+    pub fn sized(world: Point, nodes: [usize; 2]) -> Self {
+        let (nx, ny) = (nodes[0].max(2), nodes[1].max(2));
+        Self {
+            nx,
+            ny,
+            hx: world[0] / (nx - 1) as f64,
+            hy: world[1] / (ny - 1) as f64,
+        }
+    }
+
     /// Number of nodes.
     pub fn len(&self) -> usize {
         self.nx * self.ny

@@ -610,16 +610,18 @@ impl Engine {
                 .is_none_or(|t| now.duration_since(t).as_secs_f64() >= FIELD_EVERY_S);
         let field = if due {
             self.last_field = Some(now);
-            let grid = Grid::new(world.scenario.world, n);
+            let grid = Grid::with_budget(world.scenario.world, n);
             let (v, u) = w.field(&grid);
             NetField {
-                n: grid.nx,
+                nx: grid.nx,
+                ny: grid.ny,
                 v: v.into_iter().map(|x| x as f32).collect(),
                 u: u.into_iter().map(|p| [p[0] as f32, p[1] as f32]).collect(),
             }
         } else {
             NetField {
-                n: 0,
+                nx: 0,
+                ny: 0,
                 v: Vec::new(),
                 u: Vec::new(),
             }

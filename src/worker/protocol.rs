@@ -128,12 +128,14 @@ pub enum ToWorker {
     Panic,
 }
 
-/// The network's value and control at the nodes of an n × n grid over the world (`n` = 0: no
-/// new field, the last one stands).
+/// The network's value and control at the nodes of an nx × ny grid over the world
+/// ([`crate::hjr::Grid::with_budget`]: square cells; empty: no new field, the last one stands).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NetField {
-    /// Nodes per axis.
-    pub n: usize,
+    /// Nodes along x.
+    pub nx: usize,
+    /// Nodes along y.
+    pub ny: usize,
     /// V at each node, row-major with y rows (x fastest).
     pub v: Vec<f32>,
     /// u at each node.

@@ -516,16 +516,25 @@ fn a_pinch_zooms_the_world_around_the_fingers_and_a_hostile_factor_is_ignored() 
 }
 
 #[test]
-fn an_elongated_world_gets_its_grid_t_layer_on_square_cells() {
+fn an_elongated_world_gets_its_layers_on_square_cells() {
     // The worker's T layer comes on the solver's grid (181 × 61 nodes for 90 m × 30 m), and the
-    // app takes it: a square n × n layer was all it accepted before.
+    // app takes it: a square n × n layer was all it accepted before. The network's field, after
+    // a short training, is 128² nodes' worth of square cells (221 × 74) where it was 128 × 128
+    // cells of 0.70 m × 0.24 m.
     let mut shared = SharedState::default();
     shared.scenario.world = [90.0, 30.0];
     shared.scenario.start = [2.0, 15.0];
     shared.scenario.goal = [85.0, 15.0];
     shared.scenario.obstacles = vec![[40.0, 15.0]];
-    let mut app =
-        NeuroHjrApp::with_state(String::new(), format!("#s={}", shared.encode()), None, None);
+    shared.epochs = 5;
+    shared.n_collocation = 300;
+    shared.n_boundary = 200;
+    let mut app = NeuroHjrApp::with_state(
+        "?autotrain=1".into(),
+        format!("#s={}", shared.encode()),
+        None,
+        None,
+    );
     assert_eq!(app.state().scenario.world, [90.0, 30.0]);
     app.set_layer(neurohjr::app::Layer::GridT);
     let mut h = Harness::new(app);
@@ -534,4 +543,13 @@ fn an_elongated_world_gets_its_grid_t_layer_on_square_cells() {
         "no T layer"
     );
     assert_eq!(h.app.grid_t_nodes(), Some([181, 61]));
+    assert!(frames_until(&mut h, 2000, |a| !a.is_training()
+        && a.epoch() == 5
+        && a.network_field_nodes().is_some()));
+    let g = neurohjr::hjr::Grid::with_budget([90.0, 30.0], neurohjr::worker::FIELD_IDLE);
+    assert_eq!(h.app.network_field_nodes(), Some([g.nx, g.ny]));
+    assert!(
+        g.nx > 2 * g.ny && (g.hx - g.hy).abs() < 0.02 * g.hx,
+        "{g:?}"
+    );
 }

@@ -555,6 +555,29 @@ fn an_elongated_world_gets_square_cells() {
 }
 
 #[test]
+fn a_node_budget_spreads_over_the_world_in_square_cells() {
+    // About n² nodes whatever the shape: a square world's n × n, a 400 × 20 m corridor's 569 × 29.
+    assert_eq!(
+        Grid::with_budget([45.0, 45.0], 128),
+        Grid::new([45.0, 45.0], 128)
+    );
+    let g = Grid::with_budget([400.0, 20.0], 128);
+    assert_eq!((g.nx, g.ny), (569, 29));
+    for world in [[90.0, 30.0], [30.0, 90.0], [1000.0, 50.0], [37.0, 21.0]] {
+        let g = Grid::with_budget(world, 128);
+        let ratio = g.len() as f64 / (128.0 * 128.0);
+        assert!((0.9..1.1).contains(&ratio), "{world:?}: {g:?}");
+        assert!(
+            (g.hx - g.hy).abs() <= 0.05 * g.hx.max(g.hy),
+            "{world:?}: {g:?}"
+        );
+    }
+    // `sized` is the grid of given counts.
+    let g = Grid::sized([90.0, 30.0], [10, 4]);
+    assert_eq!((g.nx, g.ny, g.hx, g.hy), (10, 4, 10.0, 10.0));
+}
+
+#[test]
 fn both_methods_stay_exact_in_free_space_on_an_elongated_world() {
     // 120 m × 20 m, the goal near one end: the sweep is exact for box control on square cells
     // (on the square count's 0.67 m × 0.11 m cells it was not), and the level set is as close

@@ -118,7 +118,8 @@ fn every_message_round_trips_through_json() {
             world: 2,
             weights: Box::new(w),
             field: NetField {
-                n: 2,
+                nx: 2,
+                ny: 2,
                 v: vec![0.5, -1.0, 2.0, 3.0],
                 u: vec![[1.0, 0.0]; 4],
             },
@@ -194,10 +195,11 @@ fn training_reaches_its_target_and_an_edit_retrains_from_the_weights() {
     assert_eq!(losses, 30, "every epoch's loss reported once");
     assert!(out.contains(&FromWorker::Trained { epochs: 30 }));
     let last_field = out.iter().rev().find_map(|m| match m {
-        FromWorker::Snapshot { field, weights, .. } => Some((field.n, weights.epochs)),
+        FromWorker::Snapshot { field, weights, .. } => Some(([field.nx, field.ny], weights.epochs)),
         _ => None,
     });
-    assert_eq!(last_field, Some((FIELD_IDLE, 30)));
+    // The square world's field is FIELD_IDLE a side.
+    assert_eq!(last_field, Some(([FIELD_IDLE, FIELD_IDLE], 30)));
     assert_eq!(e.epoch(), 30);
 
     // A committed edit: a new world with a retrain budget continues from epoch 30, and a live

@@ -181,13 +181,7 @@ pub struct Grid {
 impl Grid {
     /// The grid with `nodes` per axis over a world of size `world`.
     pub fn new(world: Point, nodes: usize) -> Self {
-        let n = nodes.max(2);
-        Self {
-            nx: n,
-            ny: n,
-            hx: world[0] / (n - 1) as f64,
-            hy: world[1] / (n - 1) as f64,
-        }
+        Self::sized(world, [nodes, nodes])
     }
 
     /// The grid of (nearly) square cells with `nodes` along the world's longer side: the shorter
@@ -201,13 +195,8 @@ impl Grid {
         let (long, short) = (world[0].max(world[1]), world[0].min(world[1]));
         let ratio = if long > 0.0 { short / long } else { 1.0 };
         let m = (((n - 1) as f64 * ratio).round() as usize + 1).clamp(3.min(n), n);
-        let (nx, ny) = if world[0] >= world[1] { (n, m) } else { (m, n) };
-        Self {
-            nx,
-            ny,
-            hx: world[0] / (nx - 1) as f64,
-            hy: world[1] / (ny - 1) as f64,
-        }
+        let nodes = if world[0] >= world[1] { [n, m] } else { [m, n] };
+        Self::sized(world, nodes)
     }
 
     /// The grid of (nearly) square cells with about `n`² nodes in all, the cost of an `n` × `n`

@@ -17,6 +17,12 @@ pub const MAX_WORLD_SIDE: f64 = 1000.0;
 /// Largest ratio of the world's long side to its short side.
 pub const MAX_ASPECT: f64 = 20.0;
 
+/// How far past the world's edge a vehicle may be and still count as inside, m
+/// ([`Scenario::within`]): the rounding of hundreds of 0.1 s steps. A grid HJR route along the
+/// edge x = 45 of the 45 m world ended at x = 45 + 3.7e-13 and was reported as having left the
+/// world.
+pub const EDGE_TOLERANCE: f64 = 1e-9;
+
 /// Smallest gap between the unsafe discs of randomly placed obstacles, metres.
 pub const MIN_GAP: f64 = 1.5;
 
@@ -193,6 +199,13 @@ impl Scenario {
     /// Whether `p` lies in the world rectangle [0, W] × [0, H] (false for NaN).
     pub fn contains(&self, p: Point) -> bool {
         (0.0..=self.world[0]).contains(&p[0]) && (0.0..=self.world[1]).contains(&p[1])
+    }
+
+    /// Whether `p` lies in the world up to [`EDGE_TOLERANCE`] past its edges (false for NaN):
+    /// where a run counts as inside (`left_world`) and where NeuroHJR's safety check keeps it.
+    pub fn within(&self, p: Point) -> bool {
+        let t = EDGE_TOLERANCE;
+        (-t..=self.world[0] + t).contains(&p[0]) && (-t..=self.world[1] + t).contains(&p[1])
     }
 
     /// Parses and validates a scenario from JSON text.

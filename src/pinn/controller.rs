@@ -184,10 +184,10 @@ pub fn safety_check(p: Point, u: Point, map: &Scenario, dynamics: &BoxDynamics) 
     let known = &map.obstacles;
     let rd = map.unsafe_radius();
     let here = unsafe_distance(p, known, rd);
-    let inside = map.contains(p);
+    let inside = map.within(p);
     let safe = |u: Point| {
         let q = dynamics.step(p, u);
-        if inside && !map.contains(q) {
+        if inside && !map.within(q) {
             false
         } else if here >= 0.0 {
             segment_unsafe_distance(p, q, known, rd) >= 0.0

@@ -248,7 +248,7 @@ impl Rollout {
             hold_s: 0.0,
             replans: 0,
             safety_check_steps: 0,
-            left_world: !world.contains(p),
+            left_world: !world.within(p),
             reason: None,
         };
         Self {
@@ -370,7 +370,7 @@ impl Rollout {
         if c < 0.0 {
             m.violated = true;
         }
-        m.left_world |= !world.contains(q);
+        m.left_world |= !world.within(q);
         self.p = q;
         m.steps += 1;
         // Counted, not summed, so that 436 steps are 43.6 s exactly.

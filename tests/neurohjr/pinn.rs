@@ -330,7 +330,7 @@ fn safety_check_keeps_the_vehicle_in_the_world() {
             };
             let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
             let rec = rollout(&s, s.start, None, &mut c, &rc);
-            let outside = rec.trace.iter().any(|t| !s.contains(t.p));
+            let outside = rec.trace.iter().any(|t| !s.within(t.p));
             assert_eq!(outside, rec.metrics.left_world, "seed {seed}");
             if safety_check {
                 assert!(!outside, "seed {seed}: left the world with the check on");

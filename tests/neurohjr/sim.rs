@@ -401,3 +401,31 @@ fn the_grid_hjr_reaches_the_goal_of_a_one_metre_world() {
         );
     }
 }
+
+#[test]
+fn a_route_along_the_world_s_edge_stays_in_the_world() {
+    // Corner to corner round a central disc: the grid HJR drives the last metres along the edge
+    // x = 45, where hundreds of 0.1 s steps leave x = 45 + 3.7e-13. That is the world's edge,
+    // not outside it (`left_world` said it had left before `Scenario::within`).
+    let s = Scenario {
+        start: [0.0, 0.0],
+        goal: [45.0, 45.0],
+        obstacles: vec![[22.5, 22.5]],
+        ..Scenario::default()
+    };
+    s.validate().unwrap();
+    let mut c = HjrController::new(HjrControllerSettings::default(), Default::default());
+    let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
+    assert!(
+        rec.metrics.reached && !rec.metrics.violated,
+        "{:?}",
+        rec.metrics
+    );
+    assert!(!rec.metrics.left_world, "{:?}", rec.metrics);
+    assert!(rec.trace.iter().all(|t| s.within(t.p)));
+    // The tolerance is rounding's, no more.
+    let edge = neurohjr::scenario::EDGE_TOLERANCE;
+    assert!(s.within([45.0 + 0.5 * edge, 0.0]) && s.within([-0.5 * edge, 45.0]));
+    assert!(!s.within([45.0 + 1e-6, 10.0]) && !s.within([10.0, -1e-6]));
+    assert!(!s.within([f64::NAN, 1.0]));
+}

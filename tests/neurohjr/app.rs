@@ -195,8 +195,17 @@ fn clicking_adds_and_right_clicking_deletes_an_obstacle() {
 
 /// A link to a small, fast training setup on the two-obstacle world.
 fn small_training(epochs: usize) -> NeuroHjrApp {
-    let mut shared = SharedState::default();
-    shared.scenario.obstacles = vec![[20.0, 20.0], [30.0, 31.0]];
+    let mut scenario = SharedState::default().scenario;
+    scenario.obstacles = vec![[20.0, 20.0], [30.0, 31.0]];
+    small_training_on(scenario, epochs)
+}
+
+/// A short training of `scenario` (300 + 200 points, 15 retrain steps), started by the link.
+fn small_training_on(scenario: neurohjr::Scenario, epochs: usize) -> NeuroHjrApp {
+    let mut shared = SharedState {
+        scenario,
+        ..SharedState::default()
+    };
     shared.epochs = epochs;
     shared.n_collocation = 300;
     shared.n_boundary = 200;
@@ -521,20 +530,14 @@ fn an_elongated_world_gets_its_layers_on_square_cells() {
     // app takes it: a square n × n layer was all it accepted before. The network's field, after
     // a short training, is 128² nodes' worth of square cells (221 × 74) where it was 128 × 128
     // cells of 0.70 m × 0.24 m.
-    let mut shared = SharedState::default();
-    shared.scenario.world = [90.0, 30.0];
-    shared.scenario.start = [2.0, 15.0];
-    shared.scenario.goal = [85.0, 15.0];
-    shared.scenario.obstacles = vec![[40.0, 15.0]];
-    shared.epochs = 5;
-    shared.n_collocation = 300;
-    shared.n_boundary = 200;
-    let mut app = NeuroHjrApp::with_state(
-        "?autotrain=1".into(),
-        format!("#s={}", shared.encode()),
-        None,
-        None,
-    );
+    let scenario = neurohjr::Scenario {
+        world: [90.0, 30.0],
+        start: [2.0, 15.0],
+        goal: [85.0, 15.0],
+        obstacles: vec![[40.0, 15.0]],
+        ..neurohjr::Scenario::default()
+    };
+    let mut app = small_training_on(scenario, 5);
     assert_eq!(app.state().scenario.world, [90.0, 30.0]);
     app.set_layer(neurohjr::app::Layer::GridT);
     let mut h = Harness::new(app);

@@ -2,7 +2,7 @@
 //! check that falls back to the best safe box control.
 
 use super::ValueGrid;
-use crate::dynamics::{BoxDynamics, segment_unsafe_distance};
+use crate::dynamics::{BoxDynamics, segment_unsafe_distance, unsafe_distance};
 use crate::scenario::Point;
 
 /// Settings of the grid policy.
@@ -262,7 +262,24 @@ impl HjrPolicy {
             &self.settings,
             dynamics,
         )
+        .or_else(|| escape(p, known, unsafe_radius, dynamics))
     }
+}
+
+/// From inside a known unsafe disc deep enough that the grid's T is ∞ all round (a disc sensed
+/// only once the vehicle was well in it: a sensor range under a step), the direction of
+/// [`box_ring`] that gets out fastest; `None` outside the discs (T is ∞ there because the goal is
+/// unreachable). Without it the grid HJR called such a run unreachable (ρ = 0 on scenario-2).
+fn escape(p: Point, known: &[Point], rd: f64, dynamics: &BoxDynamics) -> Option<Point> {
+    let here = unsafe_distance(p, known, rd);
+    if here >= -INSIDE_DEPTH {
+        return None;
+    }
+    box_ring(32, dynamics.u_max)
+        .map(|u| (unsafe_distance(dynamics.step(p, u), known, rd), u))
+        .filter(|(d, _)| *d > here)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, u)| u)
 }
 
 /// How many past positions [`StallGuard`] compares with, to see the policy rock.
@@ -442,8 +459,23 @@ impl StallGuard {
     }
 }
 
-/// One step from `p` along `u` is safe under `check` (always, without one).
+/// How deep inside a known unsafe disc the vehicle must be for [`safe_step`]'s way out to
+/// apply, m: deeper than the rounding of a position on a disc's rim.
+const INSIDE_DEPTH: f64 = 1e-9;
+
+/// One step from `p` along `u` is safe under `check` (always, without one): it keeps out of the
+/// known unsafe discs, or, from inside one (a disc sensed only once the vehicle was in it: a
+/// sensor range under a step), it gets no deeper, the rule of NeuroHJR's safety check. Without
+/// the way out every step from inside was refused and the vehicle held still for good (the grid
+/// HJR at ρ = 0.1 m on scenario-2: 285 s on one spot).
 fn safe_step(p: Point, u: Point, check: Option<(&[Point], f64)>, dynamics: &BoxDynamics) -> bool {
-    check
-        .is_none_or(|(known, rd)| segment_unsafe_distance(p, dynamics.step(p, u), known, rd) >= 0.0)
+    check.is_none_or(|(known, rd)| {
+        let q = dynamics.step(p, u);
+        let here = unsafe_distance(p, known, rd);
+        if here < -INSIDE_DEPTH {
+            unsafe_distance(q, known, rd) > here
+        } else {
+            segment_unsafe_distance(p, q, known, rd) >= 0.0
+        }
+    })
 }

@@ -429,3 +429,31 @@ fn a_route_along_the_world_s_edge_stays_in_the_world() {
     assert!(!s.within([45.0 + 1e-6, 10.0]) && !s.within([10.0, -1e-6]));
     assert!(!s.within([f64::NAN, 1.0]));
 }
+
+#[test]
+fn a_disc_sensed_from_inside_is_left_rather_than_held_in() {
+    // A sensor range under a step (ρ 0 or 0.1 m, a step 0.14 m on the diagonal) senses a disc
+    // only once the vehicle is in its safety margin. Every step from there was refused (no step
+    // from inside keeps out) and the grid HJR held still until the limit (ρ 0.1 m: 285 s on one
+    // spot), or, deeper in, where T is ∞ all round, called the goal unreachable (ρ 0, level set).
+    // Now it steps out, no deeper, and goes on: scenario-2 is reached by both methods, inside
+    // the margin but never in a body.
+    let s = Scenario::builtin("scenario-2").unwrap();
+    for method in [Method::Levelset, Method::Sweep] {
+        for rho in [0.0, 0.1] {
+            let settings = HjrControllerSettings {
+                method,
+                ..Default::default()
+            };
+            let mut c = HjrController::new(settings, Default::default());
+            let cfg = RolloutConfig {
+                sensor_range: rho,
+                ..RolloutConfig::default()
+            };
+            let rec = rollout(&s, s.start, None, &mut c, &cfg);
+            let m = &rec.metrics;
+            assert!(m.reached && !m.collided, "{method:?} ρ {rho}: {m:?}");
+            assert!(m.time_s < 50.0, "{method:?} ρ {rho}: {m:?}");
+        }
+    }
+}

@@ -95,6 +95,26 @@ pub fn segment_unsafe_distance(a: Point, b: Point, obstacles: &[Point], unsafe_r
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The one-step safety rule of both policies (the grid's and the networks'): the step p → q
+/// keeps out of the unsafe discs (its segment clears them), or, from more than `depth` inside
+/// one (`here`: [`unsafe_distance`] of `p`, passed in so a caller judging many steps from `p`
+/// computes it once), it gets no deeper. NeuroHJR's safety check takes depth 0; the grid policy
+/// 1e-9 m, so that a position rounded onto a disc's rim is judged as outside.
+pub fn step_keeps_out(
+    p: Point,
+    q: Point,
+    obstacles: &[Point],
+    unsafe_radius: f64,
+    here: f64,
+    depth: f64,
+) -> bool {
+    if here < -depth {
+        unsafe_distance(q, obstacles, unsafe_radius) > here
+    } else {
+        segment_unsafe_distance(p, q, obstacles, unsafe_radius) >= 0.0
+    }
+}
+
 /// Exact minimum time to reach the goal disc from `x` under box control with no obstacles:
 /// the Chebyshev (L∞) distance from `x` to the disc, over `u_max`.
 pub fn chebyshev_time_to_disc(x: Point, centre: Point, radius: f64, u_max: f64) -> f64 {

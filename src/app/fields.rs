@@ -71,10 +71,10 @@ impl Fields {
         n: [usize; 2],
         values: &[Option<f32>],
     ) {
-        let grid = Grid::sized(s.world, n);
         if n[0] < 2 || n[1] < 2 || values.len() != n[0].saturating_mul(n[1]) {
             return;
         }
+        let grid = Grid::sized(s.world, n);
         let values = values
             .iter()
             .map(|v| v.map_or(f64::INFINITY, f64::from))

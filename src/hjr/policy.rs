@@ -2,7 +2,7 @@
 //! check that falls back to the best safe box control.
 
 use super::ValueGrid;
-use crate::dynamics::{BoxDynamics, segment_unsafe_distance, unsafe_distance};
+use crate::dynamics::{BoxDynamics, step_keeps_out, unsafe_distance};
 use crate::scenario::Point;
 
 /// Settings of the grid policy.
@@ -465,17 +465,12 @@ const INSIDE_DEPTH: f64 = 1e-9;
 
 /// One step from `p` along `u` is safe under `check` (always, without one): it keeps out of the
 /// known unsafe discs, or, from inside one (a disc sensed only once the vehicle was in it: a
-/// sensor range under a step), it gets no deeper, the rule of NeuroHJR's safety check. Without
-/// the way out every step from inside was refused and the vehicle held still for good (the grid
-/// HJR at ρ = 0.1 m on scenario-2: 285 s on one spot).
+/// sensor range under a step), it gets no deeper ([`step_keeps_out`], the rule NeuroHJR's
+/// safety check applies too). Without the way out every step from inside was refused and the
+/// vehicle held still for good (the grid HJR at ρ = 0.1 m on scenario-2: 285 s on one spot).
 fn safe_step(p: Point, u: Point, check: Option<(&[Point], f64)>, dynamics: &BoxDynamics) -> bool {
     check.is_none_or(|(known, rd)| {
-        let q = dynamics.step(p, u);
         let here = unsafe_distance(p, known, rd);
-        if here < -INSIDE_DEPTH {
-            unsafe_distance(q, known, rd) > here
-        } else {
-            segment_unsafe_distance(p, q, known, rd) >= 0.0
-        }
+        step_keeps_out(p, dynamics.step(p, u), known, rd, here, INSIDE_DEPTH)
     })
 }

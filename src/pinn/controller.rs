@@ -1,7 +1,7 @@
 //! The NeuroHJR switching controller: straight line, network control near sensed obstacles.
 
 use super::PinnWeights;
-use crate::dynamics::{BoxDynamics, segment_unsafe_distance, unsafe_distance};
+use crate::dynamics::{BoxDynamics, segment_unsafe_distance, step_keeps_out, unsafe_distance};
 use crate::scenario::{Point, Scenario};
 use crate::sim::controllers::straight_control;
 use crate::sim::{ControlOutput, Controller, Mode, Observation};
@@ -187,13 +187,7 @@ pub fn safety_check(p: Point, u: Point, map: &Scenario, dynamics: &BoxDynamics) 
     let inside = map.within(p);
     let safe = |u: Point| {
         let q = dynamics.step(p, u);
-        if inside && !map.within(q) {
-            false
-        } else if here >= 0.0 {
-            segment_unsafe_distance(p, q, known, rd) >= 0.0
-        } else {
-            unsafe_distance(q, known, rd) > here
-        }
+        (!inside || map.within(q)) && step_keeps_out(p, q, known, rd, here, 0.0)
     };
     if safe(u) {
         return (u, false);

@@ -200,6 +200,12 @@ struct ReproduceArgs {
     /// Leave NeuroHJR-T (the `reach` preset's network and its rows) out.
     #[arg(long)]
     no_reach: bool,
+    /// NeuroHJR's training steps instead of the preset's (a smoke run of the whole pipeline).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    epochs: Option<u64>,
+    /// NeuroHJR-T's training steps instead of the preset's (`--quick`: 1000).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    reach_epochs: Option<u64>,
 }
 
 /// Runs the CLI and returns the process exit code.
@@ -315,6 +321,8 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
         switch,
         ablation_random,
         no_reach,
+        epochs,
+        reach_epochs,
     } = args;
     let mut cfg = if quick {
         ReproduceConfig::quick()
@@ -327,6 +335,12 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
     cfg.latency = latency;
     if let Some(r) = runs {
         cfg.runs = r;
+    }
+    if let Some(e) = epochs {
+        cfg.epochs = Some(e as usize);
+    }
+    if let Some(e) = reach_epochs {
+        cfg.reach_epochs = Some(e as usize);
     }
     if let Some(k) = verify {
         if !(1..=100_000).contains(&k) {

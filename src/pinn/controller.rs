@@ -269,7 +269,6 @@ impl Controller for NeuroHjrController {
                 replanned: false,
                 work: 1,
                 unreachable: false,
-                stalled: false,
             }
         } else {
             ControlOutput::simple(straight, Mode::Straight)
@@ -361,19 +360,9 @@ pub struct ReachController {
     pub settings: ReachControllerSettings,
     /// Vehicle model.
     pub dynamics: BoxDynamics,
-    /// The last [`STALL_STEPS`] positions, for the stall check.
-    recent: std::collections::VecDeque<Point>,
     /// Where nothing lowers T_nn or the policy rocks: the level walk and the hold.
     guard: crate::hjr::StallGuard,
 }
-
-/// NeuroHJR-T declares itself stalled when it has stayed within [`STALL_RADIUS`] of where it is
-/// for this many steps (10 s at Δt = 0.1 s): a spurious minimum of the learned time, where the
-/// run would otherwise wait for the time limit.
-pub const STALL_STEPS: usize = 100;
-
-/// See [`STALL_STEPS`], m.
-pub const STALL_RADIUS: f64 = 0.5;
 
 impl ReachController {
     /// A controller driving by `weights` (a reach model).
@@ -386,7 +375,6 @@ impl ReachController {
             weights,
             settings,
             dynamics,
-            recent: std::collections::VecDeque::with_capacity(STALL_STEPS + 1),
             guard: Default::default(),
         }
     }
@@ -397,20 +385,10 @@ impl Controller for ReachController {
         "neurohjr-t"
     }
     fn reset(&mut self) {
-        self.recent.clear();
         self.guard.reset();
     }
     fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
         let p = obs.position;
-        self.recent.push_back(p);
-        if self.recent.len() > STALL_STEPS {
-            self.recent.pop_front();
-        }
-        let stalled = self.recent.len() == STALL_STEPS
-            && self
-                .recent
-                .iter()
-                .all(|q| (q[0] - p[0]).hypot(q[1] - p[1]) < STALL_RADIUS);
         let known = &obs.map.obstacles;
         let rd = obs.map.unsafe_radius();
         let engaged = match self.settings.engage {
@@ -434,7 +412,7 @@ impl Controller for ReachController {
             None,
             &self.settings.policy,
             &self.dynamics,
-            STALL_STEPS,
+            crate::sim::STALL_STEPS,
         );
         let (u, replaced) = match u {
             Some(u) if self.settings.safety_check => safety_check(p, u, obs.map, &self.dynamics),
@@ -451,7 +429,6 @@ impl Controller for ReachController {
             replanned: false,
             work: 1,
             unreachable: false,
-            stalled,
         }
     }
 }

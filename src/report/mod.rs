@@ -189,6 +189,9 @@ pub struct ReproduceConfig {
     /// NeuroHJR-T's training steps when not the preset's (`--quick`: 1000).
     #[serde(default)]
     pub reach_epochs: Option<usize>,
+    /// NeuroHJR's training steps when not the preset's. Default none (the preset's).
+    #[serde(default)]
+    pub epochs: Option<usize>,
 }
 
 fn yes() -> bool {
@@ -216,6 +219,7 @@ impl Default for ReproduceConfig {
             ablation_random_seeds: Vec::new(),
             reach: true,
             reach_epochs: None,
+            epochs: None,
         }
     }
 }
@@ -799,7 +803,10 @@ pub fn reproduce(
     if cfg.ablation_random_seeds.len() > 100 {
         return Err("at most 100 random worlds in the ablation".into());
     }
-    let train = TrainConfig::preset(cfg.preset);
+    let mut train = TrainConfig::preset(cfg.preset);
+    if let Some(e) = cfg.epochs {
+        train.epochs = e;
+    }
     let mut names: Vec<String> = crate::scenario::BUILTIN_NAMES
         .iter()
         .map(|n| n.to_string())

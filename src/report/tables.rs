@@ -109,12 +109,24 @@ fn pct(a: Option<(f64, f64)>, b: Option<(f64, f64)>) -> String {
     }
 }
 
+/// "reached/runs", and how the others ended when some did not: `48/50 (1 looping, 1 timeout)`.
 fn reached(rows: &[&RunRow]) -> String {
-    format!(
-        "{}/{}",
-        rows.iter().filter(|r| r.metrics.reached).count(),
-        rows.len()
-    )
+    let done = rows.iter().filter(|r| r.metrics.reached).count();
+    let mut cell = format!("{done}/{}", rows.len());
+    let mut reasons: Vec<(String, usize)> = Vec::new();
+    for r in rows.iter().filter_map(|r| r.metrics.reason) {
+        let name = r.name().to_string();
+        match reasons.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, k)) => *k += 1,
+            None => reasons.push((name, 1)),
+        }
+    }
+    if !reasons.is_empty() {
+        reasons.sort();
+        let list: Vec<String> = reasons.iter().map(|(n, k)| format!("{k} {n}")).collect();
+        cell += &format!(" ({})", list.join(", "));
+    }
+    cell
 }
 
 /// Builds Tables I–III, safety, accuracy, verification and training from a report.
@@ -294,6 +306,7 @@ pub fn tables(r: &Report) -> Tables {
                 count(|r| r.metrics.violated),
                 count(|r| r.metrics.reason == Some(crate::sim::Reason::Timeout)),
                 count(|r| r.metrics.reason == Some(crate::sim::Reason::Stalled)),
+                count(|r| r.metrics.reason == Some(crate::sim::Reason::Looping)),
                 count(|r| r.metrics.left_world),
                 format!("{minc:.3}"),
                 compute.map_or("–".into(), |(m, _)| format!("{m:.4}")),
@@ -314,6 +327,7 @@ pub fn tables(r: &Report) -> Tables {
             "unsafe-disc violations",
             "timeouts",
             "stalled",
+            "looping",
             "left the world",
             "min clearance m",
             "mean compute s",

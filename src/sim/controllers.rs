@@ -164,7 +164,6 @@ impl Controller for HjrController {
             replanned,
             work,
             unreachable: u.is_none(),
-            stalled: false,
         }
     }
 }

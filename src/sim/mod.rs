@@ -9,7 +9,8 @@ pub use controllers::{
     HjrController, HjrControllerSettings, MAX_REPLAN_NODES, StraightController, replan_nodes,
 };
 pub use rollout::{
-    Latency, Metrics, Reason, Rollout, RolloutConfig, RunEvent, RunRecord, TraceStep, rollout,
+    LOOP_CELL, LOOP_STEPS, Latency, Metrics, Reason, Rollout, RolloutConfig, RunEvent, RunRecord,
+    STALL_RADIUS, STALL_STEPS, TraceStep, rollout,
 };
 pub use sensor::Sensor;
 
@@ -104,8 +105,6 @@ pub struct ControlOutput {
     pub work: u64,
     /// The controller finds the goal unreachable from here.
     pub unreachable: bool,
-    /// The controller finds itself stuck (no progress for a while): the run ends.
-    pub stalled: bool,
 }
 
 impl ControlOutput {
@@ -117,7 +116,6 @@ impl ControlOutput {
             replanned: false,
             work: 0,
             unreachable: false,
-            stalled: false,
         }
     }
 }

@@ -70,10 +70,82 @@ pub enum Reason {
     Unreachable,
     /// The vehicle entered a physical obstacle.
     Collided,
-    /// The controller stopped making progress: it has stayed within 0.5 m for 10 s
-    /// ([`crate::sim::ControlOutput::stalled`]; NeuroHJR-T at a spurious minimum of its learned
-    /// time).
+    /// The vehicle stopped making progress: it has stayed within [`STALL_RADIUS`] for
+    /// [`STALL_STEPS`] steps (10 s), whatever drives it (NeuroHJR-T at a spurious minimum of its
+    /// learned time, a controller that stops).
     Stalled,
+    /// The vehicle came back, moving, to where it was at least [`LOOP_STEPS`] steps before, in
+    /// the same mode and with nothing new sensed since ([`LOOP_CELL`]): the controllers are
+    /// functions of the position, their mode and the map, so such a run goes round the same
+    /// loop until the time limit.
+    Looping,
+}
+
+impl Reason {
+    /// The name in the tables and the CLI's JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reason::Timeout => "timeout",
+            Reason::Unreachable => "unreachable",
+            Reason::Collided => "collided",
+            Reason::Stalled => "stalled",
+            Reason::Looping => "looping",
+        }
+    }
+}
+
+/// A run ends as [`Reason::Stalled`] when its last this many positions (10 s at Δt = 0.1 s) lie
+/// within [`STALL_RADIUS`] of the newest.
+pub const STALL_STEPS: usize = 100;
+
+/// See [`STALL_STEPS`], m.
+pub const STALL_RADIUS: f64 = 0.5;
+
+/// A revisit ends a run as [`Reason::Looping`] when it comes at least this many steps (10 s at
+/// Δt = 0.1 s) after the first visit: consecutive steps at 1–1.4 m/s share a cell, a loop does
+/// not come back sooner.
+pub const LOOP_STEPS: usize = 100;
+
+/// The size of the cells that count as "the same place" for [`Reason::Looping`], m: below a
+/// step at the box speed's minimum (0.1 m at 1 m/s × 0.1 s) times two, so that a loop's
+/// path, which passes within half a step of its earlier points, is caught on its second lap.
+pub const LOOP_CELL: f64 = 0.2;
+
+/// Where a run has been since the map last changed: for each [`LOOP_CELL`] and mode, the first
+/// and the last step that ended in it.
+#[derive(Debug, Clone, Default)]
+struct Visits {
+    steps: std::collections::HashMap<(i64, i64, u8), (usize, usize)>,
+}
+
+impl Visits {
+    /// Records the step `step` that moved to `q` in `mode`; true when this is a loop's revisit.
+    fn revisit(&mut self, q: Point, mode: Mode, step: usize) -> bool {
+        if !(q[0].is_finite() && q[1].is_finite()) {
+            return false;
+        }
+        // The safety check's replacements are the same avoidance as the network's own steps.
+        let family = match mode {
+            Mode::SafetyCheck => Mode::Neural,
+            m => m,
+        } as u8;
+        let key = (
+            (q[0] / LOOP_CELL).floor() as i64,
+            (q[1] / LOOP_CELL).floor() as i64,
+            family,
+        );
+        let (first, last) = self.steps.entry(key).or_insert((step, step));
+        // Still in the cell it entered (a slow vehicle crosses a cell in many steps) is no
+        // revisit; coming back into it is.
+        let back = *last + 1 < step && step >= *first + LOOP_STEPS;
+        *last = step;
+        back
+    }
+
+    /// Forgets every visit: the map changed, so the controller may rightly go back.
+    fn clear(&mut self) {
+        self.steps.clear();
+    }
 }
 
 /// The metrics of one run (the CLI's `simulate --json` fields).
@@ -218,6 +290,9 @@ pub struct Rollout {
     m: Metrics,
     trace: Vec<TraceStep>,
     events: Vec<RunEvent>,
+    visits: Visits,
+    /// The last [`STALL_STEPS`] positions.
+    recent: std::collections::VecDeque<Point>,
     done: bool,
 }
 
@@ -272,6 +347,8 @@ impl Rollout {
                 mode: Mode::Straight,
             }],
             events: Vec::new(),
+            visits: Visits::default(),
+            recent: std::collections::VecDeque::with_capacity(STALL_STEPS + 1),
         }
     }
 
@@ -315,6 +392,7 @@ impl Rollout {
         if new {
             self.map.obstacles = self.sensor.seen().map(|i| self.sensed[i]).collect();
             self.version += 1;
+            self.visits.clear();
         }
         let obs = Observation {
             t: self.t,
@@ -328,11 +406,6 @@ impl Rollout {
         m.compute_s += spent;
         if out.unreachable {
             m.reason = Some(Reason::Unreachable);
-            self.done = true;
-            return;
-        }
-        if out.stalled {
-            m.reason = Some(Reason::Stalled);
             self.done = true;
             return;
         }
@@ -371,6 +444,7 @@ impl Rollout {
             m.violated = true;
         }
         m.left_world |= !world.within(q);
+        let moved = q != self.p;
         self.p = q;
         m.steps += 1;
         // Counted, not summed, so that 436 steps are 43.6 s exactly.
@@ -388,6 +462,23 @@ impl Rollout {
         }
         m.reached = goal_distance(self.p, world) <= 0.0;
         self.done = m.reached;
+        if m.reached {
+            return;
+        }
+        if moved && self.visits.revisit(q, out.mode, m.steps) {
+            m.reason = Some(Reason::Looping);
+            self.done = true;
+            return;
+        }
+        self.recent.push_back(q);
+        if self.recent.len() > STALL_STEPS {
+            self.recent.pop_front();
+        }
+        let still = |a: &Point| crate::scenario::dist(*a, q) < STALL_RADIUS;
+        if self.recent.len() == STALL_STEPS && self.recent.iter().all(still) {
+            m.reason = Some(Reason::Stalled);
+            self.done = true;
+        }
     }
 
     /// The record so far (the whole run once [`Rollout::is_done`]).

@@ -571,20 +571,17 @@ fn reach_settings_are_validated() {
 }
 
 #[test]
+fn reach_network_alone_meets_the_criteria_on_an_edited_builtin() {
+    // The default run's share of the criteria below: scenario-1, trained with the full `reach`
+    // preset, then edited (an obstacle onto its route) and retrained as the app does after a
+    // drag; both held to the same bounds. The seven-world version runs with `--ignored`.
+    reach_criteria(&["scenario-1"]);
+}
+
+#[test]
+#[ignore = "full size (7 trainings of 15 000 steps): bash scripts/test.sh --long"]
 fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() {
-    // NeuroHJR-T with the `reach` preset on the three built-ins and the four hard worlds (a wall
-    // with one 2 m passage, a U-trap facing the start, 30 dense discs, a goal inside an arc of
-    // discs). For each, the network alone (no safety check) reaches the goal with no collision
-    // and no unsafe-disc violation within 1.10 × the sweep solver's T(start) (measured 1.006 to
-    // 1.018, docs/results.md), and its median |T_nn − T_sweep| on nodes 0.5 m clear of the discs
-    // is ≤ 0.5 s, the bound (measured 0.05 to 0.32 s with chained targets; goal-cluster
-    // 0.26 s, 0.77 s before them). The trainings are seeded and deterministic; the bounds leave
-    // the margins above. Scenario-1 is
-    // also edited (an obstacle onto its route) and retrained as the app does after a drag, and
-    // held to the same criteria on the edited world (measured 1.008 ×, median 0.05 s).
-    use neurohjr::report::reach_accuracy;
-    use neurohjr::sim::{RolloutConfig, rollout};
-    let names = [
+    reach_criteria(&[
         "scenario-1",
         "scenario-2",
         "scenario-3",
@@ -592,7 +589,21 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
         "u-trap",
         "dense-30",
         "goal-cluster",
-    ];
+    ]);
+}
+
+/// NeuroHJR-T with the `reach` preset on each named world (a built-in or a hard world: a wall
+/// with one 2 m passage, a U-trap facing the start, 30 dense discs, a goal inside an arc of
+/// discs). For each, the network alone (no safety check) reaches the goal with no collision and
+/// no unsafe-disc violation within 1.10 × the sweep solver's T(start) (measured 1.006 to 1.018,
+/// docs/results.md), and its median |T_nn − T_sweep| on nodes 0.5 m clear of the discs is
+/// ≤ 0.5 s (measured 0.05 to 0.32 s). The trainings are seeded and deterministic; the bounds
+/// leave the margins above. Scenario-1, when named, is also edited (an obstacle onto its route)
+/// and retrained as the app does after a drag, and held to the same criteria on the edited world
+/// (measured 1.008 ×, median 0.05 s).
+fn reach_criteria(names: &[&str]) {
+    use neurohjr::report::reach_accuracy;
+    use neurohjr::sim::{RolloutConfig, rollout};
     let worlds: Vec<Scenario> = names
         .iter()
         .map(|n| Scenario::builtin(n).or_else(|_| Scenario::hard(n)).unwrap())
@@ -603,7 +614,7 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
     };
     let trained: Vec<(PinnWeights, Option<(Scenario, PinnWeights)>)> = worlds
         .par_iter()
-        .zip(&names)
+        .zip(names)
         .map(|(s, name)| {
             let mut t = Trainer::new(s, TrainConfig::preset(Preset::Reach), None).unwrap();
             t.train(1000, &mut |_| true);
@@ -993,4 +1004,59 @@ fn a_reach_retrain_samples_the_ground_an_edit_vacated() {
     let mut t = Trainer::new(&s, rc, None).unwrap();
     t.set_scenario(&other);
     assert!(t.points() <= 600 + VACATED_POINTS_TOTAL, "{}", t.points());
+}
+
+#[test]
+fn the_same_seed_gives_the_same_bytes_with_busy_processes_beside_it() {
+    // Training (both kinds, full-size networks and batches, the fused pass on every core) and
+    // the runs of both controllers on a seeded random world, twice: once on an idle machine and
+    // once with two spinning threads beside it. Weights and runs (all but the measured compute
+    // time) are the same to the byte: nothing depends on timing or thread scheduling.
+    use neurohjr::sim::{RolloutConfig, rollout};
+    let s = Scenario::random(41, 10, neurohjr::scenario::Placement::Corridor(7.0)).unwrap();
+    let once = || {
+        let mut out = String::new();
+        for preset in [Preset::Interactive, Preset::Reach] {
+            let mut cfg = TrainConfig::preset(preset);
+            cfg.epochs = 120;
+            cfg.seed = 1;
+            let mut t = Trainer::new(&s, cfg, None).unwrap();
+            t.train(40, &mut |_| true);
+            let w = t.weights().unwrap();
+            out += &w.to_json();
+            for switch in SwitchRule::ALL {
+                let settings = NeuroHjrSettings {
+                    switch,
+                    ..NeuroHjrSettings::default()
+                };
+                let mut c = network_controller(&w, settings, Engage::Start, Default::default());
+                let rc = RolloutConfig {
+                    sensor_range: 3.0,
+                    max_time: 60.0,
+                    ..RolloutConfig::default()
+                };
+                let mut rec = rollout(&s, s.start, None, c.as_mut(), &rc);
+                rec.metrics.compute_s = 0.0;
+                out += &serde_json::to_string(&rec).unwrap();
+            }
+        }
+        out
+    };
+    let idle = once();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let busy = std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                let mut x = 0u64;
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+            });
+        }
+        let out = once();
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        out
+    });
+    assert!(idle.len() > 10_000);
+    assert!(idle == busy, "the runs differ under load");
 }

@@ -54,11 +54,74 @@ fn parse_csv(text: &str) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// The smoke run's training steps of both networks: the tables' structure and consistency do
+/// not depend on how well the networks are trained (the criteria tests in `pinn` hold them to
+/// their bounds), and the full `--quick` run is `cargo test -- --ignored`.
+const SMOKE_EPOCHS: &str = "200";
+/// The smoke run's Monte Carlo runs per scenario and method, and its verification rollouts.
+const SMOKE_RUNS: usize = 2;
+const SMOKE_VERIFY: usize = 20;
+
 #[test]
 fn reproduce_quick_writes_complete_consistent_tables() {
     let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-{}", std::process::id()));
+    let (runs, verify) = (SMOKE_RUNS.to_string(), SMOKE_VERIFY.to_string());
+    let stdout = crate::neurohjr_ok(&[
+        &"reproduce",
+        &"--quick",
+        &"--epochs",
+        &SMOKE_EPOCHS,
+        &"--reach-epochs",
+        &SMOKE_EPOCHS,
+        &"--runs",
+        &runs,
+        &"--verify",
+        &verify,
+        &"--out",
+        &dir,
+    ]);
+    check_quick_tables(&dir, &stdout, SMOKE_RUNS, SMOKE_VERIFY);
+    // A second run takes the networks from the cache, and the constants from a calibration file
+    // (the bench's JSON lines, the latency_calibration one among them).
+    let cal = dir.join("calibration.jsonl");
+    std::fs::write(
+        &cal,
+        "{\"bench\":\"solve_sweep_91\",\"median_ms\":1.0}\n\
+         {\"bench\":\"latency_calibration\",\"grid_s_per_unit\":2e-7,\"nn_s_per_eval\":3e-5}\n",
+    )
+    .unwrap();
+    crate::neurohjr_ok(&[
+        &"reproduce",
+        &"--quick",
+        &"--epochs",
+        &SMOKE_EPOCHS,
+        &"--reach-epochs",
+        &SMOKE_EPOCHS,
+        &"--runs",
+        &"1",
+        &"--verify",
+        &"10",
+        &"--calibration",
+        &cal,
+        &"--out",
+        &dir,
+    ]);
+    check_cached_run(&dir, &cal);
+}
+
+#[test]
+#[ignore = "full size (the whole `reproduce --quick`): bash scripts/test.sh --long"]
+fn reproduce_quick_at_full_size_writes_complete_consistent_tables() {
+    let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-full-{}", std::process::id()));
     let stdout = crate::neurohjr_ok(&[&"reproduce", &"--quick", &"--out", &dir]);
-    let md = String::from_utf8_lossy(&stdout);
+    let quick = ReproduceConfig::quick();
+    check_quick_tables(&dir, &stdout, quick.runs, quick.verify_k);
+}
+
+/// The tables of a `reproduce --quick` run of `runs` runs and `verify` verification rollouts
+/// in `dir`, whose Markdown is `stdout`: complete, and consistent with the per-run records.
+fn check_quick_tables(dir: &std::path::Path, stdout: &[u8], runs: usize, verify: usize) {
+    let md = String::from_utf8_lossy(stdout);
     for title in [
         "Table I",
         "Table II",
@@ -71,11 +134,14 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     }
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    // 3 scenarios × 5 runs × 5 methods (NeuroHJR, the network alone, HJR, NeuroHJR-T with and
-    // without the check), plus, for Table III on each scenario, 2 extra sensor radii × 5 runs ×
+    // 3 scenarios × `runs` × 5 methods (NeuroHJR, the network alone, HJR, NeuroHJR-T with and
+    // without the check), plus, for Table III on each scenario, 2 extra sensor radii × `runs` ×
     // (NeuroHJR, HJR, NeuroHJR-T alone) and NeuroHJR with the other switching rule at the 3
-    // radii × 5 runs.
-    assert_eq!(report.runs.len(), 3 * 5 * 5 + 3 * (2 * 5 * 3 + 3 * 5));
+    // radii × `runs`.
+    assert_eq!(
+        report.runs.len(),
+        3 * runs * 5 + 3 * (2 * runs * 3 + 3 * runs)
+    );
     // NeuroHJR-T: a network, an accuracy row and two verification rows per built-in.
     use neurohjr::pinn::ValueKind;
     assert_eq!(report.training.len(), 6);
@@ -118,7 +184,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     }
     // The safety table's counts agree with the per-run records.
     let safety = parse_csv(&std::fs::read_to_string(dir.join("safety.csv")).unwrap());
-    assert_eq!(safety.len(), 1 + 3 * 5);
+    assert_eq!(safety.len(), 1 + 3 * 5, "3 scenarios × 5 methods");
     for row in &safety[1..] {
         let runs: Vec<_> = report
             .runs
@@ -162,13 +228,21 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         assert_eq!(
             row[8],
             runs.iter()
+                .filter(|r| r.metrics.reason == Some(neurohjr::sim::Reason::Looping))
+                .count()
+                .to_string()
+        );
+        assert_eq!(
+            row[9],
+            runs.iter()
                 .filter(|r| r.metrics.left_world)
                 .count()
                 .to_string()
         );
     }
     assert_eq!(safety[0][7], "stalled");
-    assert_eq!(safety[0][8], "left the world");
+    assert_eq!(safety[0][8], "looping");
+    assert_eq!(safety[0][9], "left the world");
     for name in [
         "table1",
         "table2",
@@ -194,7 +268,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     assert_eq!(report.verification.len(), 2 * 3 * 2);
     for v in &report.verification {
         assert!(v.safety_check || v.safety_check_steps == 0);
-        assert_eq!(v.k, 200);
+        assert_eq!(v.k, verify);
         assert!(v.upper_bound >= v.violations as f64 / v.k as f64);
     }
     // The figures exist and are real PNG images (signature, IHDR size), not empty files.
@@ -215,39 +289,22 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     let default = LatencyCalibration::default();
     assert_eq!(report.config.calibration, default);
     assert!(report.measured_here.validate().is_ok());
-    // A second run takes the networks from the cache, and the constants from a calibration file
-    // (the whole output of `bench`, of which one line is the calibration).
-    let cal = dir.join("calibration.jsonl");
-    std::fs::write(
-        &cal,
-        "{\"bench\":\"solve_sweep_91\",\"median_ms\":1.0}\n\
-         {\"bench\":\"latency_calibration\",\"grid_s_per_unit\":2e-7,\"nn_s_per_eval\":3e-5}\n",
-    )
-    .unwrap();
-    crate::neurohjr_ok(&[
-        &"reproduce",
-        &"--quick",
-        &"--runs",
-        &"1",
-        &"--verify",
-        &"10",
-        &"--calibration",
-        &cal,
-        &"--out",
-        &dir,
-    ]);
+}
+
+/// The second run in `dir`: every network from the cache, the constants from `cal`.
+fn check_cached_run(dir: &std::path::Path, cal: &std::path::Path) {
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     assert!(report.training.iter().all(|t| t.cached));
     let used = report.config.calibration;
     assert_eq!((used.grid_s_per_unit, used.nn_s_per_eval), (2e-7, 3e-5));
     // A refused calibration file stops the command before any work, exit 2, naming the field.
-    std::fs::write(&cal, "{\"grid_s_per_unit\":-1.0,\"nn_s_per_eval\":3e-5}").unwrap();
+    std::fs::write(cal, "{\"grid_s_per_unit\":-1.0,\"nn_s_per_eval\":3e-5}").unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_neurohjr"))
         .args(["reproduce", "--quick", "--calibration"])
-        .arg(&cal)
+        .arg(cal)
         .arg("--out")
-        .arg(&dir)
+        .arg(dir)
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
@@ -305,6 +362,8 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
         ablation_radii: vec![5.0],
         verify_k: 2,
         accuracy_nodes: 31,
+        // The sweep replans in a fraction of the level set's time; the latency model is the same.
+        hjr_method: neurohjr::hjr::Method::Sweep,
         ..ReproduceConfig::default()
     };
     let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {
@@ -356,6 +415,7 @@ fn table_three_covers_random_worlds_and_both_switching_rules() {
         verify_k: 1,
         accuracy_nodes: 11,
         latency: LatencyMode::None,
+        hjr_method: neurohjr::hjr::Method::Sweep,
         ..ReproduceConfig::default()
     };
     let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {

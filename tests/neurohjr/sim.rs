@@ -457,3 +457,85 @@ fn a_disc_sensed_from_inside_is_left_rather_than_held_in() {
         }
     }
 }
+
+/// A test controller: a fixed function of the position (and the map), like the real ones.
+struct FieldController<F: FnMut(neurohjr::scenario::Point) -> neurohjr::scenario::Point>(F);
+
+impl<F: FnMut(neurohjr::scenario::Point) -> neurohjr::scenario::Point> Controller
+    for FieldController<F>
+{
+    fn name(&self) -> &str {
+        "field"
+    }
+    fn reset(&mut self) {}
+    fn control(&mut self, obs: &Observation<'_>) -> ControlOutput {
+        ControlOutput::simple((self.0)(obs.position), Mode::Neural)
+    }
+}
+
+#[test]
+fn a_run_that_goes_round_a_loop_ends_early_as_looping() {
+    // Round a circle of radius 4 m about (20, 20) at 1 m/s: a lap is 25 s, so the run comes
+    // back to its first cells after one lap and ends there, not at the 300 s limit.
+    let s = Scenario::default();
+    let c = [20.0, 20.0];
+    let mut ctrl = FieldController(|p: [f64; 2]| {
+        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+        let r = dx.hypot(dy).max(1e-9);
+        // The tangent, and a pull back onto the circle.
+        let k = (4.0 - r) / r;
+        [-dy / r + k * dx, dx / r + k * dy]
+    });
+    let rec = rollout(&s, [24.0, 20.0], None, &mut ctrl, &RolloutConfig::default());
+    let m = &rec.metrics;
+    assert_eq!(m.reason, Some(Reason::Looping), "{m:?}");
+    assert!(!m.reached);
+    assert!(m.time_s > 20.0 && m.time_s < 40.0, "{m:?}");
+    // A new obstacle sensed on the way forgets the visits: the same loop beside a disc that
+    // the sensor reveals during the first lap still ends, one lap after the sensing.
+    let mut t = Scenario::default();
+    t.obstacles = vec![[20.0, 29.0]];
+    let rc = RolloutConfig {
+        sensor_range: 3.0,
+        ..RolloutConfig::default()
+    };
+    let rec = rollout(&t, [24.0, 20.0], None, &mut ctrl, &rc);
+    let sensed_at = rec
+        .events
+        .iter()
+        .find_map(|e| match e {
+            RunEvent::Sensed { t, .. } => Some(*t),
+            _ => None,
+        })
+        .expect("the disc is sensed on the lap");
+    assert_eq!(rec.metrics.reason, Some(Reason::Looping));
+    assert!(rec.metrics.time_s > sensed_at + 20.0, "{:?}", rec.metrics);
+}
+
+#[test]
+fn a_vehicle_that_stops_ends_early_as_stalled_and_a_slow_one_does_not() {
+    let s = Scenario::default();
+    let rec = rollout(
+        &s,
+        s.start,
+        None,
+        &mut FieldController(|_| [0.0, 0.0]),
+        &RolloutConfig::default(),
+    );
+    assert_eq!(rec.metrics.reason, Some(Reason::Stalled));
+    assert!((rec.metrics.time_s - STALL_STEPS as f64 * 0.1).abs() < 1e-9);
+    // At 0.1 m/s towards the goal (1 cm a step, many steps in each cell) it neither stalls nor
+    // loops: it is still on its way at the limit.
+    let rc = RolloutConfig {
+        max_time: 60.0,
+        ..RolloutConfig::default()
+    };
+    let mut slow = FieldController(|_| [0.1, 0.1]);
+    let rec = rollout(&s, s.start, None, &mut slow, &rc);
+    assert_eq!(
+        rec.metrics.reason,
+        Some(Reason::Timeout),
+        "{:?}",
+        rec.metrics
+    );
+}

@@ -10,7 +10,7 @@ use neurohjr::pinn::{
     NeuroHjrController, NeuroHjrSettings, Preset, SwitchRule, TrainConfig, Trainer,
 };
 use neurohjr::scenario::Placement;
-use neurohjr::sim::{RolloutConfig, rollout};
+use neurohjr::sim::{Mode, RolloutConfig, rollout};
 
 fn main() -> Result<(), String> {
     let seeds: Vec<u64> = std::env::args()
@@ -32,6 +32,22 @@ fn main() -> Result<(), String> {
         let mut tr = Trainer::new(&s, cfg, None).map_err(|e| e.to_string())?;
         tr.train(cfg.epochs, &mut |_| true);
         let w = tr.weights().map_err(|e| e.to_string())?;
+        if std::env::var("FIELD").is_ok() {
+            // The control head's alignment with the goal direction, cos(u, r̂), on a 5 m lattice
+            // (top row: y = 40), with the value V beside it.
+            for j in (0..=8).rev() {
+                let mut line = String::new();
+                for i in 0..=8 {
+                    let p = [i as f64 * 5.0 + 1.0, j as f64 * 5.0 + 1.0];
+                    let (u, v, _) = w.eval_with_grad(p);
+                    let r = [s.goal[0] - p[0], s.goal[1] - p[1]];
+                    let c = (u[0] * r[0] + u[1] * r[1])
+                        / (u[0].hypot(u[1]) * r[0].hypot(r[1])).max(1e-9);
+                    line += &format!("{c:6.2}/{v:5.2} ");
+                }
+                println!("{line}");
+            }
+        }
         for rule in SwitchRule::ALL {
             for rho in [3.0, 5.0, 7.0] {
                 let settings = NeuroHjrSettings {
@@ -45,8 +61,14 @@ fn main() -> Result<(), String> {
                 };
                 let rec = rollout(&s, s.start, None, &mut c, &rc);
                 let m = &rec.metrics;
+                // Hand-overs between the straight line and the network.
+                let switches = rec
+                    .trace
+                    .windows(2)
+                    .filter(|w| (w[0].mode == Mode::Straight) != (w[1].mode == Mode::Straight))
+                    .count();
                 println!(
-                    "world {seed} {} rho {rho}: reached {} reason {:?} time {:.1} s ({:.2} x opt {:.1}) length {:.1} m check {}",
+                    "world {seed} {} rho {rho}: reached {} reason {:?} time {:.1} s ({:.2} x opt {:.1}) length {:.1} m check {} switches {switches}",
                     rule.name(),
                     m.reached,
                     m.reason,
@@ -56,7 +78,7 @@ fn main() -> Result<(), String> {
                     m.path_length_m,
                     m.safety_check_steps
                 );
-                if let (Some(dir), false) = (&trace, m.reached) {
+                if let Some(dir) = &trace {
                     let mut out = String::from("t,x,y,mode\n");
                     for st in &rec.trace {
                         out +=

@@ -206,6 +206,10 @@ struct ReproduceArgs {
     /// NeuroHJR-T's training steps instead of the preset's (`--quick`: 1000).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     reach_epochs: Option<u64>,
+    /// Random worlds of the unseen-world benchmark, which the hard worlds join (default 20,
+    /// `--quick` 2; 0 leaves it out).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=1000))]
+    unseen: Option<u64>,
 }
 
 /// Runs the CLI and returns the process exit code.
@@ -323,6 +327,7 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
         no_reach,
         epochs,
         reach_epochs,
+        unseen,
     } = args;
     let mut cfg = if quick {
         ReproduceConfig::quick()
@@ -341,6 +346,9 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
     }
     if let Some(e) = reach_epochs {
         cfg.reach_epochs = Some(e as usize);
+    }
+    if let Some(n) = unseen {
+        cfg.unseen = n as usize;
     }
     if let Some(k) = verify {
         if !(1..=100_000).contains(&k) {

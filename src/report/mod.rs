@@ -5,9 +5,11 @@
 pub mod plots;
 mod stats;
 mod tables;
+mod unseen;
 
 pub use stats::{binomial_cdf, clopper_pearson_upper, mean_std};
-pub use tables::{Tables, tables};
+pub use tables::{Table, Tables, tables};
+pub use unseen::{HARD_WORLDS, UnseenRow, unseen_runs, unseen_table, unseen_worlds};
 
 use crate::dynamics::unsafe_distance;
 use crate::hjr::{self, HjrPolicy, Method, PolicySettings, SolveSettings};
@@ -192,6 +194,10 @@ pub struct ReproduceConfig {
     /// NeuroHJR's training steps when not the preset's. Default none (the preset's).
     #[serde(default)]
     pub epochs: Option<usize>,
+    /// Random worlds of the unseen-world benchmark ([`unseen_worlds`]; the hard worlds join
+    /// them), each with its own networks; 0 leaves the benchmark out. Default 20, `--quick` 2.
+    #[serde(default)]
+    pub unseen: usize,
 }
 
 fn yes() -> bool {
@@ -220,6 +226,7 @@ impl Default for ReproduceConfig {
             reach: true,
             reach_epochs: None,
             epochs: None,
+            unseen: 20,
         }
     }
 }
@@ -232,6 +239,7 @@ impl ReproduceConfig {
             preset: Preset::Interactive,
             verify_k: 200,
             reach_epochs: Some(1000),
+            unseen: 2,
             ..Self::default()
         }
     }
@@ -412,6 +420,9 @@ pub struct Report {
     /// NeuroHJR-T's accuracy per scenario.
     #[serde(default)]
     pub reach_accuracy: Vec<ReachAccuracyRow>,
+    /// The unseen-world benchmark's runs.
+    #[serde(default)]
+    pub unseen: Vec<UnseenRow>,
     /// The networks used, one entry per built-in scenario (not written to the JSON report).
     #[serde(skip)]
     pub networks: Vec<ScenarioNetworks>,
@@ -928,6 +939,7 @@ pub fn reproduce(
             verification.push(verify(name, s, wt, cfg, safety_check));
         }
     }
+    let unseen = unseen_benchmark(cfg, models, &train, &reach_train, &mut training, progress)?;
     progress("done", 1.0);
     let mut reach_weights = reach_weights.into_iter();
     let networks = weights
@@ -947,6 +959,49 @@ pub fn reproduce(
         verification,
         training,
         reach_accuracy: reach_accuracy_rows,
+        unseen,
         networks,
     })
+}
+
+/// The unseen-world benchmark of [`reproduce`]: both networks of every world of
+/// [`unseen_worlds`] (their training rows appended to `training`), then [`unseen_runs`].
+fn unseen_benchmark(
+    cfg: &ReproduceConfig,
+    models: &ModelSource<'_>,
+    train: &TrainConfig,
+    reach_train: &TrainConfig,
+    training: &mut Vec<TrainRow>,
+    progress: &mut Progress<'_>,
+) -> Result<Vec<UnseenRow>, String> {
+    let worlds = unseen_worlds(cfg)?;
+    if worlds.is_empty() {
+        return Ok(Vec::new());
+    }
+    progress(&format!("unseen worlds: {} networks", worlds.len()), 0.96);
+    let trained = par_map(&worlds, |(_, s)| {
+        let w = models(s, train)?;
+        let wt = if cfg.reach {
+            Some(models(s, reach_train)?)
+        } else {
+            None
+        };
+        Ok::<_, String>((w, wt))
+    });
+    let mut nets = Vec::with_capacity(worlds.len());
+    for ((name, _), result) in worlds.iter().zip(trained) {
+        let ((w, seconds, cached), wt) = result?;
+        training.push(TrainRow::of(name, &w, seconds, cached));
+        if let Some((wt, seconds, cached)) = &wt {
+            training.push(TrainRow::of(name, wt, *seconds, *cached));
+        }
+        nets.push((w, wt.map(|t| t.0)));
+    }
+    progress("unseen worlds: runs", 0.98);
+    let jobs: Vec<usize> = (0..worlds.len()).collect();
+    let rows = par_map(&jobs, |&i| {
+        let (name, s) = &worlds[i];
+        unseen_runs(name, s, &nets[i].0, nets[i].1.as_ref(), cfg)
+    });
+    Ok(rows.into_iter().flatten().collect())
 }

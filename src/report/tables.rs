@@ -444,6 +444,9 @@ pub fn tables(r: &Report) -> Tables {
             })
             .collect(),
     });
+    if !r.unseen.is_empty() {
+        out.push(super::unseen_table(&r.unseen));
+    }
     out.push(Table {
         name: "training".into(),
         title: "Offline compute: training".into(),

@@ -77,10 +77,12 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         &runs,
         &"--verify",
         &verify,
+        &"--unseen",
+        &"1",
         &"--out",
         &dir,
     ]);
-    check_quick_tables(&dir, &stdout, SMOKE_RUNS, SMOKE_VERIFY);
+    check_quick_tables(&dir, &stdout, SMOKE_RUNS, SMOKE_VERIFY, 1);
     // A second run takes the networks from the cache, and the constants from a calibration file
     // (the bench's JSON lines, the latency_calibration one among them).
     let cal = dir.join("calibration.jsonl");
@@ -101,6 +103,8 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         &"1",
         &"--verify",
         &"10",
+        &"--unseen",
+        &"1",
         &"--calibration",
         &cal,
         &"--out",
@@ -115,12 +119,19 @@ fn reproduce_quick_at_full_size_writes_complete_consistent_tables() {
     let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-full-{}", std::process::id()));
     let stdout = crate::neurohjr_ok(&[&"reproduce", &"--quick", &"--out", &dir]);
     let quick = ReproduceConfig::quick();
-    check_quick_tables(&dir, &stdout, quick.runs, quick.verify_k);
+    check_quick_tables(&dir, &stdout, quick.runs, quick.verify_k, quick.unseen);
 }
 
-/// The tables of a `reproduce --quick` run of `runs` runs and `verify` verification rollouts
-/// in `dir`, whose Markdown is `stdout`: complete, and consistent with the per-run records.
-fn check_quick_tables(dir: &std::path::Path, stdout: &[u8], runs: usize, verify: usize) {
+/// The tables of a `reproduce --quick` run of `runs` runs, `verify` verification rollouts and
+/// `unseen` random unseen worlds in `dir`, whose Markdown is `stdout`: complete, and consistent
+/// with the per-run records.
+fn check_quick_tables(
+    dir: &std::path::Path,
+    stdout: &[u8],
+    runs: usize,
+    verify: usize,
+    unseen: usize,
+) {
     let md = String::from_utf8_lossy(stdout);
     for title in [
         "Table I",
@@ -129,6 +140,7 @@ fn check_quick_tables(dir: &std::path::Path, stdout: &[u8], runs: usize, verify:
         "Safety",
         "Value accuracy",
         "Verification",
+        "Unseen worlds",
     ] {
         assert!(md.contains(title), "missing {title}");
     }
@@ -142,17 +154,20 @@ fn check_quick_tables(dir: &std::path::Path, stdout: &[u8], runs: usize, verify:
         report.runs.len(),
         3 * runs * 5 + 3 * (2 * runs * 3 + 3 * runs)
     );
-    // NeuroHJR-T: a network, an accuracy row and two verification rows per built-in.
+    // NeuroHJR-T: a network, an accuracy row and two verification rows per built-in; both
+    // networks on each unseen world (the random ones and the four hard worlds).
     use neurohjr::pinn::ValueKind;
-    assert_eq!(report.training.len(), 6);
+    let worlds = unseen + neurohjr::report::HARD_WORLDS.len();
+    assert_eq!(report.training.len(), 6 + 2 * worlds);
     assert_eq!(
         report
             .training
             .iter()
             .filter(|t| t.kind == ValueKind::Reach)
             .count(),
-        3
+        3 + worlds
     );
+    check_unseen(dir, &report, worlds);
     assert_eq!(report.reach_accuracy.len(), 3);
     for a in &report.reach_accuracy {
         assert!(a.compared > 1000, "{a:?}");
@@ -291,6 +306,41 @@ fn check_quick_tables(dir: &std::path::Path, stdout: &[u8], runs: usize, verify:
     assert!(report.measured_here.validate().is_ok());
 }
 
+/// The unseen-world benchmark of `report` over `worlds` worlds: every method on every world, and
+/// a table whose counts add up to the worlds and agree with the runs.
+fn check_unseen(dir: &std::path::Path, report: &Report, worlds: usize) {
+    // Per world: the grid HJR, NeuroHJR by 2 rules at 3 radii, NeuroHJR-T alone.
+    assert_eq!(report.unseen.len(), worlds * 8);
+    assert!(
+        report.unseen.iter().all(|r| r.optimum_s > 30.0),
+        "an optimum"
+    );
+    let t = parse_csv(&std::fs::read_to_string(dir.join("unseen.csv")).unwrap());
+    assert_eq!(t.len(), 1 + 8, "a row per method, rule and radius");
+    let n = |c: &str| c.parse::<usize>().unwrap();
+    for row in &t[1..] {
+        assert_eq!(n(&row[3]), worlds, "{row:?}");
+        // Reached, or ended by one of the reasons (a collision ends a run).
+        let ended: usize = [4, 7, 8, 9, 10, 11].iter().map(|&i| n(&row[i])).sum();
+        assert_eq!(ended, worlds, "{row:?}");
+        assert!(
+            n(&row[5]) <= n(&row[6]) && n(&row[6]) <= n(&row[4]),
+            "{row:?}"
+        );
+        let reached = report
+            .unseen
+            .iter()
+            .filter(|r| r.method.name() == row[0] && format!("{:.0}", r.sensor_range) == row[2])
+            .filter(|r| row[1] == "–" || r.switch.name() == row[1])
+            .filter(|r| r.metrics.reached)
+            .count();
+        assert_eq!(n(&row[4]), reached, "{row:?}");
+        for c in &row[13..] {
+            assert!(c == "–" || c.parse::<f64>().unwrap() > 0.5, "{row:?}");
+        }
+    }
+}
+
 /// The second run in `dir`: every network from the cache, the constants from `cal`.
 fn check_cached_run(dir: &std::path::Path, cal: &std::path::Path) {
     let report: Report =
@@ -364,6 +414,7 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
         accuracy_nodes: 31,
         // The sweep replans in a fraction of the level set's time; the latency model is the same.
         hjr_method: neurohjr::hjr::Method::Sweep,
+        unseen: 0,
         ..ReproduceConfig::default()
     };
     let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {
@@ -416,6 +467,7 @@ fn table_three_covers_random_worlds_and_both_switching_rules() {
         accuracy_nodes: 11,
         latency: LatencyMode::None,
         hjr_method: neurohjr::hjr::Method::Sweep,
+        unseen: 0,
         ..ReproduceConfig::default()
     };
     let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {

@@ -493,8 +493,10 @@ fn a_run_that_goes_round_a_loop_ends_early_as_looping() {
     assert!(m.time_s > 20.0 && m.time_s < 40.0, "{m:?}");
     // A new obstacle sensed on the way forgets the visits: the same loop beside a disc that
     // the sensor reveals during the first lap still ends, one lap after the sensing.
-    let mut t = Scenario::default();
-    t.obstacles = vec![[20.0, 29.0]];
+    let t = Scenario {
+        obstacles: vec![[20.0, 29.0]],
+        ..Scenario::default()
+    };
     let rc = RolloutConfig {
         sensor_range: 3.0,
         ..RolloutConfig::default()

@@ -572,24 +572,29 @@ fn reach_settings_are_validated() {
 
 #[test]
 fn reach_network_alone_meets_the_criteria_on_an_edited_builtin() {
-    // The default run's share of the criteria below: scenario-1, trained with the full `reach`
+    // The default run's share of the criteria below: scenario-1 trained with the `reach`
     // preset, then edited (an obstacle onto its route) and retrained as the app does after a
-    // drag; both held to the same bounds. The seven-world version runs with `--ignored`.
-    reach_criteria(&["scenario-1"]);
+    // drag; both held to the same bounds. The preset's 15 000 steps are the fewest that meet
+    // them: in 6 000 the edited world's route stalls after 27.6 s. The seven worlds run with
+    // `--ignored`.
+    reach_criteria(&["scenario-1"], None);
 }
 
 #[test]
 #[ignore = "full size (7 trainings of 15 000 steps): bash scripts/test.sh --long"]
 fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() {
-    reach_criteria(&[
-        "scenario-1",
-        "scenario-2",
-        "scenario-3",
-        "wall",
-        "u-trap",
-        "dense-30",
-        "goal-cluster",
-    ]);
+    reach_criteria(
+        &[
+            "scenario-1",
+            "scenario-2",
+            "scenario-3",
+            "wall",
+            "u-trap",
+            "dense-30",
+            "goal-cluster",
+        ],
+        None,
+    );
 }
 
 /// NeuroHJR-T with the `reach` preset on each named world (a built-in or a hard world: a wall
@@ -600,8 +605,8 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
 /// ≤ 0.5 s (measured 0.05 to 0.32 s). The trainings are seeded and deterministic; the bounds
 /// leave the margins above. Scenario-1, when named, is also edited (an obstacle onto its route)
 /// and retrained as the app does after a drag, and held to the same criteria on the edited world
-/// (measured 1.008 ×, median 0.05 s).
-fn reach_criteria(names: &[&str]) {
+/// (measured 1.008 ×, median 0.05 s). `epochs` replaces the preset's step count when given.
+fn reach_criteria(names: &[&str], epochs: Option<usize>) {
     use neurohjr::report::reach_accuracy;
     use neurohjr::sim::{RolloutConfig, rollout};
     let worlds: Vec<Scenario> = names
@@ -616,7 +621,11 @@ fn reach_criteria(names: &[&str]) {
         .par_iter()
         .zip(names)
         .map(|(s, name)| {
-            let mut t = Trainer::new(s, TrainConfig::preset(Preset::Reach), None).unwrap();
+            let mut cfg = TrainConfig::preset(Preset::Reach);
+            if let Some(e) = epochs {
+                cfg.epochs = e;
+            }
+            let mut t = Trainer::new(s, cfg, None).unwrap();
             t.train(1000, &mut |_| true);
             let w = t.weights().unwrap();
             // The app's live retrain on scenario-1: obstacle 1 moved onto the network's own

@@ -59,8 +59,8 @@ fn parse_csv(text: &str) -> Vec<Vec<String>> {
 /// their bounds), and the full `--quick` run is `cargo test -- --ignored`.
 const SMOKE_EPOCHS: &str = "200";
 /// The smoke run's Monte Carlo runs per scenario and method, and its verification rollouts.
-const SMOKE_RUNS: usize = 2;
-const SMOKE_VERIFY: usize = 20;
+const SMOKE_RUNS: usize = 1;
+const SMOKE_VERIFY: usize = 10;
 
 #[test]
 fn reproduce_quick_writes_complete_consistent_tables() {
@@ -78,11 +78,11 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         &"--verify",
         &verify,
         &"--unseen",
-        &"1",
+        &"0",
         &"--out",
         &dir,
     ]);
-    check_quick_tables(&dir, &stdout, SMOKE_RUNS, SMOKE_VERIFY, 1);
+    check_quick_tables(&dir, &stdout, SMOKE_RUNS, SMOKE_VERIFY, None);
     // A second run takes the networks from the cache, and the constants from a calibration file
     // (the bench's JSON lines, the latency_calibration one among them).
     let cal = dir.join("calibration.jsonl");
@@ -104,7 +104,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         &"--verify",
         &"10",
         &"--unseen",
-        &"1",
+        &"0",
         &"--calibration",
         &cal,
         &"--out",
@@ -119,18 +119,24 @@ fn reproduce_quick_at_full_size_writes_complete_consistent_tables() {
     let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-full-{}", std::process::id()));
     let stdout = crate::neurohjr_ok(&[&"reproduce", &"--quick", &"--out", &dir]);
     let quick = ReproduceConfig::quick();
-    check_quick_tables(&dir, &stdout, quick.runs, quick.verify_k, quick.unseen);
+    check_quick_tables(
+        &dir,
+        &stdout,
+        quick.runs,
+        quick.verify_k,
+        Some(quick.unseen),
+    );
 }
 
 /// The tables of a `reproduce --quick` run of `runs` runs, `verify` verification rollouts and
-/// `unseen` random unseen worlds in `dir`, whose Markdown is `stdout`: complete, and consistent
-/// with the per-run records.
+/// (when `Some`) that many random unseen worlds in `dir`, whose Markdown is `stdout`: complete,
+/// and consistent with the per-run records.
 fn check_quick_tables(
     dir: &std::path::Path,
     stdout: &[u8],
     runs: usize,
     verify: usize,
-    unseen: usize,
+    unseen: Option<usize>,
 ) {
     let md = String::from_utf8_lossy(stdout);
     for title in [
@@ -140,10 +146,10 @@ fn check_quick_tables(
         "Safety",
         "Value accuracy",
         "Verification",
-        "Unseen worlds",
     ] {
         assert!(md.contains(title), "missing {title}");
     }
+    assert_eq!(md.contains("Unseen worlds"), unseen.is_some());
     let report: Report =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     // 3 scenarios × `runs` × 5 methods (NeuroHJR, the network alone, HJR, NeuroHJR-T with and
@@ -157,7 +163,7 @@ fn check_quick_tables(
     // NeuroHJR-T: a network, an accuracy row and two verification rows per built-in; both
     // networks on each unseen world (the random ones and the four hard worlds).
     use neurohjr::pinn::ValueKind;
-    let worlds = unseen + neurohjr::report::HARD_WORLDS.len();
+    let worlds = unseen.map_or(0, |n| n + neurohjr::report::HARD_WORLDS.len());
     assert_eq!(report.training.len(), 6 + 2 * worlds);
     assert_eq!(
         report
@@ -167,7 +173,10 @@ fn check_quick_tables(
             .count(),
         3 + worlds
     );
-    check_unseen(dir, &report, worlds);
+    if unseen.is_some() {
+        let t = parse_csv(&std::fs::read_to_string(dir.join("unseen.csv")).unwrap());
+        check_unseen(&report.unseen, &t, worlds);
+    }
     assert_eq!(report.reach_accuracy.len(), 3);
     for a in &report.reach_accuracy {
         assert!(a.compared > 1000, "{a:?}");
@@ -306,16 +315,12 @@ fn check_quick_tables(
     assert!(report.measured_here.validate().is_ok());
 }
 
-/// The unseen-world benchmark of `report` over `worlds` worlds: every method on every world, and
-/// a table whose counts add up to the worlds and agree with the runs.
-fn check_unseen(dir: &std::path::Path, report: &Report, worlds: usize) {
+/// The unseen-world benchmark's `runs` over `worlds` worlds and its table `t` (header first):
+/// every method on every world, and counts that add up to the worlds and agree with the runs.
+fn check_unseen(runs: &[neurohjr::report::UnseenRow], t: &[Vec<String>], worlds: usize) {
     // Per world: the grid HJR, NeuroHJR by 2 rules at 3 radii, NeuroHJR-T alone.
-    assert_eq!(report.unseen.len(), worlds * 8);
-    assert!(
-        report.unseen.iter().all(|r| r.optimum_s > 30.0),
-        "an optimum"
-    );
-    let t = parse_csv(&std::fs::read_to_string(dir.join("unseen.csv")).unwrap());
+    assert_eq!(runs.len(), worlds * 8);
+    assert!(runs.iter().all(|r| r.optimum_s > 30.0), "an optimum");
     assert_eq!(t.len(), 1 + 8, "a row per method, rule and radius");
     let n = |c: &str| c.parse::<usize>().unwrap();
     for row in &t[1..] {
@@ -327,8 +332,7 @@ fn check_unseen(dir: &std::path::Path, report: &Report, worlds: usize) {
             n(&row[5]) <= n(&row[6]) && n(&row[6]) <= n(&row[4]),
             "{row:?}"
         );
-        let reached = report
-            .unseen
+        let reached = runs
             .iter()
             .filter(|r| r.method.name() == row[0] && format!("{:.0}", r.sensor_range) == row[2])
             .filter(|r| row[1] == "–" || r.switch.name() == row[1])
@@ -339,6 +343,49 @@ fn check_unseen(dir: &std::path::Path, report: &Report, worlds: usize) {
             assert!(c == "–" || c.parse::<f64>().unwrap() > 0.5, "{row:?}");
         }
     }
+}
+
+#[test]
+fn the_unseen_benchmark_runs_every_method_on_every_world_and_counts_each_ending() {
+    // One random world and the four hard worlds with tiny untrained networks (only the
+    // bookkeeping is tested): 8 runs a world, a table whose counts add up, trainings reported.
+    let cfg = ReproduceConfig {
+        runs: 1,
+        preset: neurohjr::pinn::Preset::Interactive,
+        verify_k: 1,
+        accuracy_nodes: 61,
+        latency: LatencyMode::None,
+        hjr_method: neurohjr::hjr::Method::Sweep,
+        unseen: 1,
+        ..ReproduceConfig::default()
+    };
+    let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {
+        Ok((untrained(s, tc), 0.0, false))
+    };
+    let r = reproduce(&cfg, &models, &mut |_, _| {}).unwrap();
+    let worlds = 1 + neurohjr::report::HARD_WORLDS.len();
+    assert_eq!(r.training.len(), 6 + 2 * worlds);
+    let names: Vec<&str> = r.unseen.iter().map(|u| u.world.as_str()).collect();
+    assert!(
+        names.contains(&"random-2025") && names.contains(&"wall"),
+        "{names:?}"
+    );
+    let t = tables(&r)
+        .into_iter()
+        .find(|t| t.name == "unseen")
+        .expect("the unseen table");
+    let mut rows = vec![t.header.clone()];
+    rows.extend(t.rows.clone());
+    check_unseen(&r.unseen, &rows, worlds);
+    // Its runs are the worlds' own starts, exact sensing, no latency: the same twice.
+    let again = reproduce(&cfg, &models, &mut |_, _| {}).unwrap();
+    let motion = |r: &Report| {
+        r.unseen
+            .iter()
+            .map(|u| (u.metrics.steps, u.metrics.path_length_m, u.metrics.reason))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(motion(&r), motion(&again));
 }
 
 /// The second run in `dir`: every network from the cache, the constants from `cal`.

@@ -62,11 +62,10 @@ const SMOKE_EPOCHS: &str = "200";
 const SMOKE_RUNS: usize = 1;
 const SMOKE_VERIFY: usize = 10;
 
-#[test]
-fn reproduce_quick_writes_complete_consistent_tables() {
-    let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-{}", std::process::id()));
+/// `neurohjr reproduce` at the smoke run's size into `dir`, with `extra` arguments; its stdout.
+fn smoke_reproduce(dir: &std::path::Path, extra: &[&str]) -> Vec<u8> {
     let (runs, verify) = (SMOKE_RUNS.to_string(), SMOKE_VERIFY.to_string());
-    let stdout = crate::neurohjr_ok(&[
+    let mut args: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![
         &"reproduce",
         &"--quick",
         &"--epochs",
@@ -81,7 +80,17 @@ fn reproduce_quick_writes_complete_consistent_tables() {
         &"0",
         &"--out",
         &dir,
-    ]);
+    ];
+    for a in extra {
+        args.push(a);
+    }
+    crate::neurohjr_ok(&args)
+}
+
+#[test]
+fn reproduce_quick_writes_complete_consistent_tables() {
+    let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-{}", std::process::id()));
+    let stdout = smoke_reproduce(&dir, &[]);
     check_quick_tables(&dir, &stdout, SMOKE_RUNS, SMOKE_VERIFY, None);
     // A second run takes the networks from the cache, and the constants from a calibration file
     // (the bench's JSON lines, the latency_calibration one among them).
@@ -92,24 +101,8 @@ fn reproduce_quick_writes_complete_consistent_tables() {
          {\"bench\":\"latency_calibration\",\"grid_s_per_unit\":2e-7,\"nn_s_per_eval\":3e-5}\n",
     )
     .unwrap();
-    crate::neurohjr_ok(&[
-        &"reproduce",
-        &"--quick",
-        &"--epochs",
-        &SMOKE_EPOCHS,
-        &"--reach-epochs",
-        &SMOKE_EPOCHS,
-        &"--runs",
-        &"1",
-        &"--verify",
-        &"10",
-        &"--unseen",
-        &"0",
-        &"--calibration",
-        &cal,
-        &"--out",
-        &dir,
-    ]);
+    let cal_arg = cal.display().to_string();
+    smoke_reproduce(&dir, &["--calibration", &cal_arg]);
     check_cached_run(&dir, &cal);
 }
 
@@ -350,18 +343,11 @@ fn the_unseen_benchmark_runs_every_method_on_every_world_and_counts_each_ending(
     // One random world and the four hard worlds with tiny untrained networks (only the
     // bookkeeping is tested): 8 runs a world, a table whose counts add up, trainings reported.
     let cfg = ReproduceConfig {
-        runs: 1,
-        preset: neurohjr::pinn::Preset::Interactive,
-        verify_k: 1,
         accuracy_nodes: 61,
-        latency: LatencyMode::None,
-        hjr_method: neurohjr::hjr::Method::Sweep,
         unseen: 1,
-        ..ReproduceConfig::default()
+        ..bookkeeping_config()
     };
-    let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {
-        Ok((untrained(s, tc), 0.0, false))
-    };
+    let models = untrained_model;
     let r = reproduce(&cfg, &models, &mut |_, _| {}).unwrap();
     let worlds = 1 + neurohjr::report::HARD_WORLDS.len();
     assert_eq!(r.training.len(), 6 + 2 * worlds);
@@ -451,6 +437,29 @@ fn untrained(
         .unwrap()
 }
 
+/// [`untrained`] as the evaluation's model source.
+fn untrained_model(
+    s: &neurohjr::Scenario,
+    tc: &neurohjr::pinn::TrainConfig,
+) -> Result<(neurohjr::pinn::PinnWeights, f64, bool), String> {
+    Ok((untrained(s, tc), 0.0, false))
+}
+
+/// A reproduction that tests bookkeeping only: one run, one verification rollout, the sweep's
+/// replans, no latency, no unseen worlds.
+fn bookkeeping_config() -> ReproduceConfig {
+    ReproduceConfig {
+        runs: 1,
+        preset: neurohjr::pinn::Preset::Interactive,
+        verify_k: 1,
+        accuracy_nodes: 31,
+        latency: LatencyMode::None,
+        hjr_method: neurohjr::hjr::Method::Sweep,
+        unseen: 0,
+        ..ReproduceConfig::default()
+    }
+}
+
 #[test]
 fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
     let cfg = ReproduceConfig {
@@ -464,9 +473,7 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
         unseen: 0,
         ..ReproduceConfig::default()
     };
-    let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {
-        Ok((untrained(s, tc), 0.0, false))
-    };
+    let models = untrained_model;
     let run = |cfg: &ReproduceConfig| reproduce(cfg, &models, &mut |_, _| {}).unwrap();
     let a = run(&cfg);
     let b = run(&cfg);
@@ -506,20 +513,12 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
 #[test]
 fn table_three_covers_random_worlds_and_both_switching_rules() {
     let cfg = ReproduceConfig {
-        runs: 1,
-        preset: neurohjr::pinn::Preset::Interactive,
         ablation_radii: vec![3.0, 7.0],
         ablation_random_seeds: vec![5],
-        verify_k: 1,
         accuracy_nodes: 11,
-        latency: LatencyMode::None,
-        hjr_method: neurohjr::hjr::Method::Sweep,
-        unseen: 0,
-        ..ReproduceConfig::default()
+        ..bookkeeping_config()
     };
-    let models = |s: &neurohjr::Scenario, tc: &neurohjr::pinn::TrainConfig| {
-        Ok((untrained(s, tc), 0.0, false))
-    };
+    let models = untrained_model;
     let r = reproduce(&cfg, &models, &mut |_, _| {}).unwrap();
     // The random world is in Table III only: no accuracy or verification rows for it.
     assert!(

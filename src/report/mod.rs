@@ -9,7 +9,7 @@ mod unseen;
 
 pub use stats::{binomial_cdf, clopper_pearson_upper, mean_std};
 pub use tables::{Table, Tables, tables};
-pub use unseen::{HARD_WORLDS, UnseenRow, unseen_runs, unseen_table, unseen_worlds};
+pub use unseen::{UnseenRow, unseen_runs, unseen_table, unseen_worlds};
 
 use crate::dynamics::unsafe_distance;
 use crate::hjr::{self, HjrPolicy, Method, PolicySettings, SolveSettings};
@@ -609,31 +609,13 @@ pub fn monte_carlo_run(
     let mut out = Vec::with_capacity(methods.len());
     for &method in methods {
         let net = if method.is_reach() { wt } else { w };
-        let (mut ctrl, per_unit): (Box<dyn Controller + Send>, f64) = match (method, net) {
-            (McMethod::Hjr, _) => (
-                Box::new(HjrController::new(
-                    HjrControllerSettings {
-                        method: cfg.hjr_method,
-                        ..Default::default()
-                    },
-                    Default::default(),
-                )),
-                cfg.calibration.grid_s_per_unit,
-            ),
-            (_, Some(net)) => (
-                network_controller(
-                    net,
-                    NeuroHjrSettings {
-                        safety_check: !method.is_alone(),
-                        switch,
-                        ..NeuroHjrSettings::default()
-                    },
-                    Engage::default(),
-                    Default::default(),
-                ),
-                cfg.calibration.nn_s_per_eval,
-            ),
-            (_, None) => continue,
+        let Some(mut ctrl) = method_controller(method, net, switch, cfg) else {
+            continue;
+        };
+        let per_unit = if method == McMethod::Hjr {
+            cfg.calibration.grid_s_per_unit
+        } else {
+            cfg.calibration.nn_s_per_eval
         };
         let rc = RolloutConfig {
             sensor_range: rho,
@@ -652,6 +634,37 @@ pub fn monte_carlo_run(
         });
     }
     out
+}
+
+/// The controller of `method` as the evaluation drives it: the grid HJR with the configured
+/// solver, or `net` (the method's network; `None`: the method cannot run) with the method's
+/// safety check and NeuroHJR's switching rule `switch`.
+pub(crate) fn method_controller(
+    method: McMethod,
+    net: Option<&PinnWeights>,
+    switch: SwitchRule,
+    cfg: &ReproduceConfig,
+) -> Option<Box<dyn Controller + Send>> {
+    match (method, net) {
+        (McMethod::Hjr, _) => Some(Box::new(HjrController::new(
+            HjrControllerSettings {
+                method: cfg.hjr_method,
+                ..Default::default()
+            },
+            Default::default(),
+        ))),
+        (_, Some(net)) => Some(network_controller(
+            net,
+            NeuroHjrSettings {
+                safety_check: !method.is_alone(),
+                switch,
+                ..NeuroHjrSettings::default()
+            },
+            Engage::default(),
+            Default::default(),
+        )),
+        (_, None) => None,
+    }
 }
 
 /// The name a world goes by in the Monte Carlo (it salts the perturbations): a built-in's name

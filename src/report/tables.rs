@@ -113,16 +113,11 @@ fn pct(a: Option<(f64, f64)>, b: Option<(f64, f64)>) -> String {
 fn reached(rows: &[&RunRow]) -> String {
     let done = rows.iter().filter(|r| r.metrics.reached).count();
     let mut cell = format!("{done}/{}", rows.len());
-    let mut reasons: Vec<(String, usize)> = Vec::new();
+    let mut reasons = std::collections::BTreeMap::<&str, usize>::new();
     for r in rows.iter().filter_map(|r| r.metrics.reason) {
-        let name = r.name().to_string();
-        match reasons.iter_mut().find(|(n, _)| *n == name) {
-            Some((_, k)) => *k += 1,
-            None => reasons.push((name, 1)),
-        }
+        *reasons.entry(r.name()).or_default() += 1;
     }
     if !reasons.is_empty() {
-        reasons.sort();
         let list: Vec<String> = reasons.iter().map(|(n, k)| format!("{k} {n}")).collect();
         cell += &format!(" ({})", list.join(", "));
     }

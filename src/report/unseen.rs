@@ -3,31 +3,26 @@
 
 use super::{McMethod, ReproduceConfig, Table};
 use crate::hjr::{self, Method, SolveSettings};
-use crate::pinn::{Engage, NeuroHjrSettings, PinnWeights, SwitchRule, network_controller};
+use crate::pinn::{PinnWeights, SwitchRule};
 use crate::scenario::{Placement, Scenario};
-use crate::sim::{
-    Controller, HjrController, HjrControllerSettings, Metrics, Reason, RolloutConfig, rollout,
-};
+use crate::sim::{Metrics, Reason, RolloutConfig, rollout};
 use serde::{Deserialize, Serialize};
-
-/// The hard worlds the benchmark adds to the random ones ([`Scenario::hard`]).
-pub const HARD_WORLDS: [&str; 4] = ["wall", "u-trap", "dense-30", "goal-cluster"];
 
 /// The benchmark's worlds for `cfg`: `cfg.unseen` random worlds of 10 discs in the built-ins'
 /// 7 m corridor, seeded `cfg.seed + 1`, `cfg.seed + 2`, … (named `random-<seed>`), then the
-/// [`HARD_WORLDS`]; none when `cfg.unseen` is 0.
+/// hard worlds ([`Scenario::HARD`]); none when `cfg.unseen` is 0.
 pub fn unseen_worlds(cfg: &ReproduceConfig) -> Result<Vec<(String, Scenario)>, String> {
     if cfg.unseen == 0 {
         return Ok(Vec::new());
     }
-    let mut out = Vec::with_capacity(cfg.unseen + HARD_WORLDS.len());
+    let mut out = Vec::with_capacity(cfg.unseen + Scenario::HARD.len());
     for k in 0..cfg.unseen as u64 {
         let seed = cfg.seed.wrapping_add(1 + k);
         let s = Scenario::random(seed, 10, Placement::Corridor(7.0))
             .map_err(|e| format!("random world {seed}: {e}"))?;
         out.push((format!("random-{seed}"), s));
     }
-    for name in HARD_WORLDS {
+    for name in Scenario::HARD {
         out.push((
             name.to_string(),
             Scenario::hard(name).map_err(|e| e.to_string())?,
@@ -74,58 +69,31 @@ pub fn unseen_runs(
 ) -> Vec<UnseenRow> {
     let optimum_s = hjr::solve(s, &SolveSettings::new(Method::Sweep, cfg.accuracy_nodes))
         .map_or(f64::NAN, |g| g.interpolate(s.start));
-    let network = |w: &PinnWeights, switch, safety_check| {
-        network_controller(
-            w,
-            NeuroHjrSettings {
-                safety_check,
-                switch,
-                ..NeuroHjrSettings::default()
-            },
-            Engage::default(),
-            Default::default(),
-        )
-    };
-    let mut plan: Vec<(McMethod, SwitchRule, f64, Box<dyn Controller + Send>)> = vec![(
-        McMethod::Hjr,
-        cfg.switch,
-        cfg.sensor_radius,
-        Box::new(HjrController::new(
-            HjrControllerSettings {
-                method: cfg.hjr_method,
-                ..Default::default()
-            },
-            Default::default(),
-        )),
-    )];
+    // (method, the rule, ρ): the grid HJR and NeuroHJR-T alone have no rule of their own.
+    let mut plan = vec![(McMethod::Hjr, cfg.switch, cfg.sensor_radius)];
     for rule in SwitchRule::ALL {
         for &rho in &cfg.ablation_radii {
-            plan.push((McMethod::NeuroHjr, rule, rho, network(w, rule, true)));
+            plan.push((McMethod::NeuroHjr, rule, rho));
         }
     }
-    if let Some(wt) = wt {
-        plan.push((
-            McMethod::NeuroHjrTAlone,
-            cfg.switch,
-            cfg.sensor_radius,
-            network(wt, cfg.switch, false),
-        ));
-    }
+    plan.push((McMethod::NeuroHjrTAlone, cfg.switch, cfg.sensor_radius));
     plan.into_iter()
-        .map(|(method, switch, rho, mut ctrl)| {
+        .filter_map(|(method, switch, rho)| {
+            let net = if method.is_reach() { wt } else { Some(w) };
+            let mut ctrl = super::method_controller(method, net, switch, cfg)?;
             let rc = RolloutConfig {
                 sensor_range: rho,
                 ..Default::default()
             };
             let rec = rollout(s, s.start, None, ctrl.as_mut(), &rc);
-            UnseenRow {
+            Some(UnseenRow {
                 world: name.to_string(),
                 method,
                 switch,
                 sensor_range: rho,
                 optimum_s,
                 metrics: rec.metrics,
-            }
+            })
         })
         .collect()
 }

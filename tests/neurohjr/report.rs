@@ -156,7 +156,7 @@ fn check_quick_tables(
     // NeuroHJR-T: a network, an accuracy row and two verification rows per built-in; both
     // networks on each unseen world (the random ones and the four hard worlds).
     use neurohjr::pinn::ValueKind;
-    let worlds = unseen.map_or(0, |n| n + neurohjr::report::HARD_WORLDS.len());
+    let worlds = unseen.map_or(0, |n| n + neurohjr::Scenario::HARD.len());
     assert_eq!(report.training.len(), 6 + 2 * worlds);
     assert_eq!(
         report
@@ -349,7 +349,7 @@ fn the_unseen_benchmark_runs_every_method_on_every_world_and_counts_each_ending(
     };
     let models = untrained_model;
     let r = reproduce(&cfg, &models, &mut |_, _| {}).unwrap();
-    let worlds = 1 + neurohjr::report::HARD_WORLDS.len();
+    let worlds = 1 + neurohjr::Scenario::HARD.len();
     assert_eq!(r.training.len(), 6 + 2 * worlds);
     let names: Vec<&str> = r.unseen.iter().map(|u| u.world.as_str()).collect();
     assert!(

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Runs every check and test: fmt, clippy (-D warnings, native and wasm32), the native test suite
-# (release), then the web build (Trunk, wasm32) and the browser test in headless Chromium, and
-# prints how long each phase took. Installs what the web steps need when missing
+# Runs every check and test: the docs' words (scripts/check-words.sh), fmt, clippy (-D warnings,
+# native and wasm32), rustdoc (-D warnings), the native test suite (release), then the web build
+# (Trunk, wasm32) and the browser test in headless Chromium, and prints how long each phase
+# took. Installs what the web steps need when missing
 # (scripts/web-tools.sh).
 #
 #   bash scripts/test.sh          every check, with the test suite's default (short) tests
 #   bash scripts/test.sh --long   the same, plus the full-size tests (`cargo test -- --ignored`)
-#   bash scripts/test.sh --core   fmt, native clippy and the native test suite only
+#   bash scripts/test.sh --core   the words, fmt, native clippy, rustdoc and the native suite only
 #
 # Build artefacts go to $CARGO_TARGET_DIR, by default a cache outside the checkout
 # (~/.cache/neurohjr/target), so that another clone on the same machine reuses the compiled
@@ -54,6 +55,9 @@ if [[ $core -eq 0 ]] && ! rustup target list --installed | grep -qx wasm32-unkno
   rustup target add wasm32-unknown-unknown
 fi
 
+begin "README.md and docs/ in the present tense (scripts/check-words.sh)"
+bash scripts/check-words.sh
+
 begin "cargo fmt --check"
 cargo fmt --check
 
@@ -66,6 +70,9 @@ if [[ $core -eq 0 ]]; then
   begin "cargo clippy --release --target wasm32-unknown-unknown -- -D warnings"
   cargo clippy --release --target wasm32-unknown-unknown -- -D warnings
 fi
+
+begin "cargo doc --no-deps (warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
 
 if [[ $long -eq 1 ]]; then
   begin "cargo test --release -- --include-ignored"

@@ -118,6 +118,9 @@ enum Command {
     /// Reproduce the paper's evaluation: Monte Carlo, Tables I–III, safety, accuracy,
     /// verification. Writes Markdown and CSV into --out and prints the Markdown.
     Reproduce(ReproduceArgs),
+    /// Write docs/results.md, docs/performance.md, the figures and the README's claim table
+    /// from what `reproduce`, `bench --scaling` and `bench` wrote (`scripts/results.sh`).
+    Publish(PublishArgs),
     /// Write a built-in or random scenario as JSON.
     #[command(allow_negative_numbers = true)]
     Scenario {
@@ -487,6 +490,227 @@ const EXIT_IO: i32 = 1;
 
 /// Reads a text file of at most [`MAX_INPUT_BYTES`] (so that `/dev/zero` or a huge file is
 /// refused instead of exhausting memory); `what` names it in the error.
+/// Arguments of `publish`.
+#[derive(clap::Args, Debug)]
+struct PublishArgs {
+    /// Output folder of the paper preset's `reproduce`.
+    #[arg(long)]
+    paper: PathBuf,
+    /// Output folder of the interactive preset's `reproduce`.
+    #[arg(long)]
+    interactive: PathBuf,
+    /// Output folder of `bench --scaling`.
+    #[arg(long)]
+    scaling: PathBuf,
+    /// `neurohjr bench`'s output (JSON lines).
+    #[arg(long)]
+    bench: PathBuf,
+    /// The docs folder to write into.
+    #[arg(long, default_value = "docs")]
+    docs: PathBuf,
+    /// The README whose claim block to rewrite.
+    #[arg(long, default_value = "README.md")]
+    readme: PathBuf,
+}
+
+/// The figures of the results page: (source folder key, file in it, name under
+/// docs/figures/, caption).
+const FIGURES: [(&str, &str, &str, &str); 11] = [
+    (
+        "paper",
+        "trajectories_scenario-1.png",
+        "paper-trajectories_scenario-1.png",
+        "Paper preset, scenario-1: NeuroHJR, the grid HJR and NeuroHJR-T alone from the start",
+    ),
+    (
+        "paper",
+        "trajectories_scenario-2.png",
+        "paper-trajectories_scenario-2.png",
+        "Paper preset, scenario-2",
+    ),
+    (
+        "paper",
+        "trajectories_scenario-3.png",
+        "paper-trajectories_scenario-3.png",
+        "Paper preset, scenario-3",
+    ),
+    (
+        "paper",
+        "value_scenario-2.png",
+        "paper-value_scenario-2.png",
+        "Paper preset, scenario-2: the learned value V_nn",
+    ),
+    (
+        "paper",
+        "sensor_radius.png",
+        "paper-sensor_radius.png",
+        "Paper preset: NeuroHJR's routes at sensor ranges 3, 5 and 7 m",
+    ),
+    (
+        "interactive",
+        "trajectories_scenario-2.png",
+        "interactive-trajectories_scenario-2.png",
+        "Interactive preset, scenario-2",
+    ),
+    (
+        "interactive",
+        "value_scenario-2.png",
+        "interactive-value_scenario-2.png",
+        "Interactive preset, scenario-2: the learned value V_nn",
+    ),
+    (
+        "scaling",
+        "solve_vs_nodes.png",
+        "scaling-solve_vs_nodes.png",
+        "Grid solve time against the grid size",
+    ),
+    (
+        "scaling",
+        "solve_vs_obstacles.png",
+        "scaling-solve_vs_obstacles.png",
+        "Grid solve time against the number of obstacles",
+    ),
+    (
+        "scaling",
+        "network_vs_obstacles.png",
+        "scaling-network_vs_obstacles.png",
+        "NeuroHJR's training epoch and policy query against the number of obstacles",
+    ),
+    (
+        "scaling",
+        "monte_carlo_vs_obstacles.png",
+        "scaling-monte_carlo_vs_obstacles.png",
+        "Monte Carlo outcome against the number of obstacles",
+    ),
+];
+
+/// The CSVs a reproduction writes that the docs keep beside the page.
+const REPORT_CSVS: [&str; 9] = [
+    "table1",
+    "table2",
+    "table3",
+    "safety",
+    "accuracy",
+    "reach_accuracy",
+    "verification",
+    "training",
+    "unseen",
+];
+
+/// `publish`: the pages from the measuring commands' outputs.
+fn publish_cmd(a: PublishArgs) -> Result<(), String> {
+    use neurohjr::report::publish::{self, Machine, ResultsInput, Scaling};
+    let load = |dir: &PathBuf| -> Result<neurohjr::report::Report, String> {
+        let path = dir.join("report.json");
+        let text = read_text(&path, "report")?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    };
+    let paper = load(&a.paper)?;
+    let interactive = load(&a.interactive)?;
+    let scaling_path = a.scaling.join("scaling.csv");
+    let scaling = Scaling::parse(&read_text(&scaling_path, "scaling study")?)
+        .map_err(|e| format!("{}: {e}", scaling_path.display()))?;
+    let bench_text = read_text(&a.bench, "bench output")?;
+    let mut lines = Vec::new();
+    for (i, l) in bench_text.lines().enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        lines.push(
+            serde_json::from_str::<serde_json::Value>(l)
+                .map_err(|e| format!("{} line {}: {e}", a.bench.display(), i + 1))?,
+        );
+    }
+    let wall = |dir: &PathBuf| {
+        std::fs::read_to_string(dir.join("wall_s.txt"))
+            .ok()
+            .and_then(|t| t.trim().parse::<f64>().ok())
+    };
+    let machine = Machine::here();
+    // The figures, checked to exist and to differ from one another.
+    let figures_dir = a.docs.join("figures");
+    let data_dir = a.docs.join("data");
+    for d in [&figures_dir, &data_dir] {
+        std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+    }
+    let mut seen: Vec<(Vec<u8>, &str)> = Vec::new();
+    let mut figures = Vec::new();
+    for (key, file, name, caption) in FIGURES {
+        let dir = match key {
+            "paper" => &a.paper,
+            "interactive" => &a.interactive,
+            _ => &a.scaling,
+        };
+        let src = dir.join(file);
+        let bytes =
+            std::fs::read(&src).map_err(|e| format!("cannot read {}: {e}", src.display()))?;
+        if let Some((_, other)) = seen.iter().find(|(b, _)| *b == bytes) {
+            return Err(format!("{} is the same image as {other}", src.display()));
+        }
+        let dst = figures_dir.join(name);
+        std::fs::write(&dst, &bytes).map_err(|e| format!("cannot write {}: {e}", dst.display()))?;
+        seen.push((bytes, name));
+        figures.push((name.to_string(), caption.to_string()));
+    }
+    // Figures of the folder that no longer belong to the page go.
+    if let Ok(entries) = std::fs::read_dir(&figures_dir) {
+        for e in entries.flatten() {
+            let n = e.file_name().to_string_lossy().to_string();
+            if n.ends_with(".png") && !FIGURES.iter().any(|f| f.2 == n) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+    let copy = |src: PathBuf, dst: PathBuf| -> Result<(), String> {
+        std::fs::copy(&src, &dst)
+            .map(|_| ())
+            .map_err(|e| format!("cannot copy {} to {}: {e}", src.display(), dst.display()))
+    };
+    copy(scaling_path.clone(), data_dir.join("scaling.csv"))?;
+    let _ = std::fs::remove_file(figures_dir.join("scaling.csv"));
+    for (key, dir) in [("paper", &a.paper), ("interactive", &a.interactive)] {
+        let d = data_dir.join(key);
+        std::fs::create_dir_all(&d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+        for name in REPORT_CSVS {
+            let src = dir.join(format!("{name}.csv"));
+            if src.exists() {
+                copy(src, d.join(format!("{name}.csv")))?;
+            }
+        }
+    }
+    copy(a.bench.clone(), data_dir.join("bench.jsonl"))?;
+    let input = ResultsInput {
+        paper: &paper,
+        interactive: &interactive,
+        scaling: &scaling,
+        machine: &machine,
+        wall_s: [wall(&a.paper), wall(&a.interactive), wall(&a.scaling)],
+        figures,
+    };
+    let page = publish::results_page(&input).map_err(|e| e.to_string())?;
+    let write = |p: PathBuf, text: &str| {
+        std::fs::write(&p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))
+    };
+    write(a.docs.join("results.md"), &page)?;
+    write(
+        a.docs.join("performance.md"),
+        &publish::performance_page(&lines, &machine, "solve_sweep_181"),
+    )?;
+    let block = publish::readme_block(&paper, &interactive, &scaling).map_err(|e| e.to_string())?;
+    let readme = read_text(&a.readme, "README")?;
+    let readme = publish::replace_block(&readme, "results", &block)
+        .map_err(|e| format!("{}: {e}", a.readme.display()))?;
+    write(a.readme.clone(), &readme)?;
+    eprintln!(
+        "wrote {}, {}, {} figures and {}",
+        a.docs.join("results.md").display(),
+        a.docs.join("performance.md").display(),
+        FIGURES.len(),
+        a.readme.display()
+    );
+    Ok(())
+}
+
 fn read_text(path: &PathBuf, what: &str) -> Result<String, String> {
     use std::io::Read;
     let f = std::fs::File::open(path)
@@ -682,6 +906,7 @@ fn dispatch(cmd: Command) -> Result<(), String> {
             Ok(())
         }
         Command::Reproduce(args) => reproduce_cmd(args),
+        Command::Publish(args) => publish_cmd(args),
         Command::Scenario {
             builtin,
             random,

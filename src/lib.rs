@@ -1,5 +1,27 @@
 //! neurohjr: Hamilton-Jacobi reachability obstacle avoidance, learned by a PINN and solved on a
 //! grid, headless (this library, the CLI, the tests) and in the browser (the app).
+//!
+//! # A map of the crate
+//!
+//! The modules follow the paper's sections, each using only the ones above it:
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`scenario`] | the world: size, start, goal, obstacles, the built-in and random worlds, JSON |
+//! | [`dynamics`] | the vehicle x' = u with box control, distances to the unsafe discs |
+//! | [`hjr`] | the grid solvers of the minimum time T (sweep, level set) and the box policy on a time field |
+//! | [`sim`] | the sensor, the [`sim::Controller`] trait, the grid HJR and straight-line controllers, the rollout and how a run ends |
+//! | [`pinn`] | the networks (NeuroHJR's safety value and control, NeuroHJR-T's time), their losses, sampling, training and controllers |
+//! | [`report`] | the evaluation (`reproduce`): Monte Carlo, Tables I–III, safety, accuracy, verification, the unseen worlds, figures and the docs' generated pages |
+//! | [`mod@bench`] | the benchmarks and the scaling study |
+//! | [`worker`] | the compute worker: its message protocol and engine, a thread natively and a Web Worker in the browser |
+//! | [`share`] | the state carried by a link |
+//! | [`json`] | JSON input whose errors name the field |
+//! | `app` | the egui UI (feature `app`, on by default) |
+//!
+//! A first reading: [`Scenario`] and [`sim::rollout`] (one run of a controller through a
+//! world), then [`hjr::solve`] (the grid's answer) and [`pinn::Trainer`] (a network trained on a
+//! world), then [`report::reproduce`] (the paper's evaluation).
 
 #![warn(missing_docs)]
 
@@ -15,33 +37,8 @@ pub mod report;
 pub mod share;
 pub mod worker;
 
+pub mod json;
 mod par;
-
-/// Parses JSON text holding one object into `T`; an error names the field it is about
-/// (`obstacles[2][0]: invalid type: …`) as well as the line and column. A UTF-8 byte-order mark
-/// is skipped; anything but an object is refused with `not_object` (serde would read an array
-/// positionally as the fields in order).
-pub fn from_json_named<T: serde::de::DeserializeOwned>(
-    text: &str,
-    not_object: &str,
-) -> Result<T, String> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    if !text.trim_start().starts_with('{') {
-        return Err(not_object.into());
-    }
-    let mut de = serde_json::Deserializer::from_str(text);
-    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        if path == "." || path.is_empty() {
-            e.into_inner().to_string()
-        } else {
-            format!("field `{path}`: {}", e.into_inner())
-        }
-    })?;
-    // Trailing characters after the value are an error, as in `serde_json::from_str`.
-    de.end().map_err(|e| e.to_string())?;
-    Ok(value)
-}
 
 #[cfg(feature = "app")]
 pub mod app;

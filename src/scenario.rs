@@ -210,7 +210,7 @@ impl Scenario {
 
     /// Parses and validates a scenario from JSON text.
     pub fn from_json(text: &str) -> Result<Self, ScenarioError> {
-        let s: Scenario = crate::from_json_named(
+        let s: Scenario = crate::json::from_json_named(
             text,
             "a scenario is a JSON object `{…}` (see the README's scenario format)",
         )

@@ -213,8 +213,9 @@ impl SharedState {
         }
         let bytes = base64url_decode(text)?;
         let json = std::str::from_utf8(&bytes).map_err(|e| ShareError::Json(e.to_string()))?;
-        let state: Self = crate::from_json_named(json, "a shared state is a JSON object `{…}`")
-            .map_err(ShareError::Json)?;
+        let state: Self =
+            crate::json::from_json_named(json, "a shared state is a JSON object `{…}`")
+                .map_err(ShareError::Json)?;
         state.validate()?;
         Ok(state)
     }

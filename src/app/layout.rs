@@ -93,7 +93,7 @@ impl Panels {
         self.rects[side as usize] = rect;
     }
 
-    /// The widest one side panel may be in a window `width` points wide: [`WIDE_PANEL_SHARE`]
+    /// The widest one side panel may be in a window `width` points wide: `WIDE_PANEL_SHARE`
     /// of a wide window (at least 220 points), most of a narrow one (at most 360 points).
     pub fn max_size(width: f32) -> f32 {
         let width = if width.is_finite() {

@@ -155,8 +155,9 @@ pub struct NeuroHjrApp {
     url_at: f64,
 }
 
-/// Installs the embedded fonts (eframe's `default_fonts` feature cannot be resolved here, see
-/// `../shared/notes/web-toolchain.md`): without them every glyph renders as a box.
+/// Installs the embedded fonts (eframe's `default_fonts` feature needs an
+/// `epaint_default_fonts` release the registry lacks, so the crate embeds the previous one):
+/// without them every glyph renders as a box.
 pub fn install_fonts(ctx: &egui::Context) {
     use egui::{FontData, FontDefinitions, FontFamily};
     use std::sync::Arc;

@@ -61,8 +61,8 @@ struct Field {
     /// the vehicle may not move there, a state constraint — and the value beside a wall stays
     /// a time to go. With the clamp alone the disc's inside holds φ = −l, the depth, which a
     /// node behind the disc reads as nearly reached: WENO5 against that let the front creep
-    /// through a wall of overlapping discs, and ENO2 inside the discs (the fix before this one)
-    /// cost accuracy beside every disc.
+    /// through a wall of overlapping discs, and ENO2 inside the discs instead costs accuracy
+    /// beside every disc (docs/method.md, "Alternatives considered").
     scheme: Vec<Scheme>,
     /// Per interior row, its runs of nodes of one scheme as (first, end) padded columns,
     /// half-open, and the scheme ([`Field::find_walls`]), so that a stage does not rescan them.

@@ -223,7 +223,7 @@ fn judge(
     }
     // The plain fallback would stand still (no safe move, or staying is its best): the ring
     // round the box's edge ([`PolicySettings::ring`]). Only then: where the fallback's best is a
-    // move, even one that climbs, it is taken as before.
+    // move, even one that climbs, it is taken.
     if settings.ring > 0 && best.is_none_or(|(_, u)| u == [0.0, 0.0]) {
         let mut slide: Option<(f64, Point)> = None;
         for u in box_ring(settings.ring, dynamics.u_max) {
@@ -299,7 +299,7 @@ const ROCK_MEMORY: usize = 8;
 ///   out of a disc's slow margin while a sideways move is level (the truth's T is flat along the
 ///   box's minor axis): walking it frees the vehicle where the plain policy stalls.
 /// - **Holding across a ridge** ([`PolicySettings::ridge_hold`]). Where the vehicle comes back
-///   within half a step of where it was in the last [`ROCK_MEMORY`] steps (the policy rocks
+///   within half a step of where it was in the last `ROCK_MEMORY` (8) steps (the policy rocks
 ///   between two sides of a ridge of the learned T, each side's lookahead pointing across to the
 ///   other), it holds the command it is about to repeat for up to the lookahead's span (at least
 ///   one step), turning back against it only where the held command no longer lowers T.

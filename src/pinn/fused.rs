@@ -165,8 +165,8 @@ pub struct FusedNet {
     u_max: f32,
 }
 
-/// Outputs of a forward pass over N points, flat: `u` [2N] (x, y per point), `v` [N], and with
-/// tangents `v_x`, `v_y` [N] (empty without).
+/// Outputs of a forward pass over N points, flat: `u` \[2N\] (x, y per point), `v` \[N\], and with
+/// tangents `v_x`, `v_y` \[N\] (empty without).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Outputs {
     /// Controls, 2 per point.
@@ -312,8 +312,8 @@ impl FusedNet {
     }
 
     /// V (the raw value-head output) and u at `points` (metres), without tangents, in chunks
-    /// of 16 384 points so that many points need no more memory than a few: flat `v` [N] and
-    /// `u` [2N].
+    /// of 16 384 points so that many points need no more memory than a few: flat `v` \[N\] and
+    /// `u` \[2N\].
     pub fn values_at(&self, points: &[[f32; 2]]) -> (Vec<f32>, Vec<f32>) {
         const CHUNK: usize = 16_384;
         let mut v = Vec::with_capacity(points.len());

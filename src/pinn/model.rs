@@ -97,7 +97,7 @@ impl PinnModel {
     }
 
     /// V (the raw value-head output) and u at `points` (metres) by the fused forward pass
-    /// ([`super::FusedNet::values_at`], in chunks): flat `v` [N] and `u` [2N]. A read-back
+    /// ([`super::FusedNet::values_at`], in chunks): flat `v` \[N\] and `u` \[2N\]. A read-back
     /// failure of the weights (not expected on the CPU backend) gives NaN rather than short
     /// vectors.
     pub fn values_at(&self, points: &[[f32; 2]]) -> (Vec<f32>, Vec<f32>) {

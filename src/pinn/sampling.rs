@@ -42,7 +42,7 @@ impl Default for SamplingConfig {
 /// The sampled points and their targets, f32 like the network.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Samples {
-    /// Points [N][2], metres.
+    /// Points \[N\]\[2\], metres.
     pub points: Vec<[f32; 2]>,
     /// V_true at each point.
     pub v_true: Vec<f32>,

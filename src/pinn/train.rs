@@ -574,7 +574,7 @@ impl Trainer {
     /// Starts a retrain of `steps` steps from the current weights (after an edit, with
     /// [`Trainer::set_scenario`]): for its steps, NeuroHJR-T's targets are refreshed at least
     /// [`RETRAIN_REFRESHES`] times and a decaying learning rate restarts (see
-    /// [`Trainer::lr_now`]). The paper's kind with a constant rate trains as before.
+    /// [`Trainer::lr_now`]). The paper's kind keeps its constant rate.
     pub fn begin_retrain(&mut self, steps: usize) {
         self.retrain = (steps > 0).then_some((self.epoch, steps));
     }

@@ -7,7 +7,7 @@ use crate::scenario::Point;
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
-/// One dense layer's values, row-major W [d_in, d_out] and b [d_out].
+/// One dense layer's values, row-major W \[d_in, d_out\] and b \[d_out\].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Layer {
     /// Inputs.
@@ -186,8 +186,9 @@ impl PinnWeights {
 
     /// Parses and checks weights from JSON: shapes consistent with the config, all finite.
     pub fn from_json(text: &str) -> Result<Self, PinnError> {
-        let w: PinnWeights = crate::from_json_named(text, "a model file is a JSON object `{…}`")
-            .map_err(PinnError::Model)?;
+        let w: PinnWeights =
+            crate::json::from_json_named(text, "a model file is a JSON object `{…}`")
+                .map_err(PinnError::Model)?;
         w.validate()?;
         Ok(w)
     }

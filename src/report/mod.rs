@@ -3,6 +3,7 @@
 
 #[cfg(not(target_arch = "wasm32"))]
 pub mod plots;
+pub mod publish;
 mod stats;
 mod tables;
 mod unseen;
@@ -53,11 +54,10 @@ impl std::str::FromStr for LatencyMode {
     }
 }
 
-/// The modelled latency's constants: seconds per unit of work. The defaults were calibrated
-/// once on the development machine (2 cores, x86-64, otherwise idle; 2026-12-15: three runs of
-/// `neurohjr bench --only latency_calibration`, each the median of 9, gave 3.21 / 3.24 / 3.21e-8
-/// s per node update and 1.58 / 1.60 / 1.61e-5 s per evaluation); pass your own with
-/// `reproduce --calibration FILE` (that command's output line).
+/// The modelled latency's constants: seconds per unit of work. The defaults are the median of
+/// three runs of `neurohjr bench --only latency_calibration` (each the median of 9) on a
+/// 2-core x86-64 machine, otherwise idle; pass your own with `reproduce --calibration FILE`
+/// (that command's output line).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LatencyCalibration {
     /// Seconds per grid node update of a level-set solve.
@@ -450,19 +450,6 @@ pub type ModelSource<'a> =
 /// Progress: a message and the fraction done.
 pub type Progress<'a> = dyn FnMut(&str, f64) + 'a;
 
-/// Maps in parallel natively, sequentially on the web.
-fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        use rayon::prelude::*;
-        items.par_iter().map(f).collect()
-    }
-    #[cfg(target_arch = "wasm32")]
-    {
-        items.iter().map(f).collect()
-    }
-}
-
 /// A perturbed start and sensed obstacle set for run `k` of scenario `s`.
 pub fn perturbation(
     s: &Scenario,
@@ -583,7 +570,7 @@ fn monte_carlo(
     methods: &[McMethod],
 ) -> Vec<RunRow> {
     let idx: Vec<usize> = (0..cfg.runs).collect();
-    let rows = par_map(&idx, |&k| {
+    let rows = crate::par::map(&idx, |&k| {
         monte_carlo_run(name, s, Some(w), wt, cfg, rho, switch, methods, k)
     });
     rows.into_iter().flatten().collect()
@@ -766,7 +753,7 @@ pub fn verify_runs(
     make: impl Fn() -> Box<dyn Controller + Send> + Sync + Send,
 ) -> Vec<(Point, Metrics)> {
     let starts = verify_starts(name, s, cfg);
-    let metrics = par_map(&starts, |p| {
+    let metrics = crate::par::map(&starts, |p| {
         let mut c = make();
         let rc = RolloutConfig {
             sensor_range: cfg.sensor_radius,
@@ -848,7 +835,7 @@ pub fn reproduce(
         );
     }
     progress(&format!("networks for {}", names.join(", ")), 0.0);
-    let trained = par_map(&scenarios, |s| models(s, &train));
+    let trained = crate::par::map(&scenarios, |s| models(s, &train));
     let mut reach_train = TrainConfig::preset(Preset::Reach);
     if let Some(e) = cfg.reach_epochs {
         reach_train.epochs = e;
@@ -856,7 +843,7 @@ pub fn reproduce(
     // NeuroHJR-T on the built-ins (Tables I-III's rows, accuracy, verification).
     let reach_trained = if cfg.reach {
         progress("NeuroHJR-T networks", 0.15);
-        par_map(&scenarios[..builtins], |s| models(s, &reach_train))
+        crate::par::map(&scenarios[..builtins], |s| models(s, &reach_train))
     } else {
         Vec::new()
     };
@@ -992,7 +979,7 @@ fn unseen_benchmark(
         return Ok(Vec::new());
     }
     progress(&format!("unseen worlds: {} networks", worlds.len()), 0.96);
-    let trained = par_map(&worlds, |(_, s)| {
+    let trained = crate::par::map(&worlds, |(_, s)| {
         let w = models(s, train)?;
         let wt = if cfg.reach {
             Some(models(s, reach_train)?)
@@ -1012,7 +999,7 @@ fn unseen_benchmark(
     }
     progress("unseen worlds: runs", 0.98);
     let jobs: Vec<usize> = (0..worlds.len()).collect();
-    let rows = par_map(&jobs, |&i| {
+    let rows = crate::par::map(&jobs, |&i| {
         let (name, s) = &worlds[i];
         unseen_runs(name, s, &nets[i].0, nets[i].1.as_ref(), cfg)
     });

@@ -2,11 +2,21 @@
 
 use super::{McMethod, Report, RunRow, mean_std};
 use crate::pinn::SwitchRule;
+use crate::sim::Reason;
+
+/// The early endings the safety table counts, one column each (an unreachable goal is a grid
+/// HJR verdict that the built-ins never give).
+const SAFETY_EARLY: [Reason; 3] = [Reason::Stalled, Reason::Looping, Reason::NoProgress];
 
 /// The paper's Table I (travel time, s): (NeuroHJR, conventional HJR) per scenario.
 pub const PAPER_TIME: [(f64, f64); 3] = [(44.9, 59.3), (77.3, 105.4), (54.7, 70.8)];
 /// The paper's Table II (path length, m).
 pub const PAPER_LENGTH: [(f64, f64); 3] = [(57.24, 59.10), (100.48, 104.24), (68.89, 70.28)];
+/// The paper's Table I reduction column (%), per scenario and its average, as the paper
+/// prints them.
+pub const PAPER_TIME_REDUCTION: ([f64; 3], f64) = ([24.3, 26.7, 22.8], 24.6);
+/// The paper's Table II efficiency column (%), per scenario and its average, as printed.
+pub const PAPER_LENGTH_EFFICIENCY: ([f64; 3], f64) = ([3.15, 3.61, 1.98], 2.91);
 /// The paper's Table III (NeuroHJR on scenario 2 at sensor radius 3, 5, 7 m): (time s, length m).
 pub const PAPER_SENSOR: [(f64, f64, f64); 3] =
     [(3.0, 80.6, 103.23), (5.0, 77.3, 100.48), (7.0, 72.2, 95.36)];
@@ -25,15 +35,19 @@ pub struct Table {
 }
 
 impl Table {
-    /// Markdown with a title line.
+    /// Markdown with a title line (a `|` inside a cell escaped, so the columns hold).
     pub fn markdown(&self) -> String {
-        let mut s = format!("### {}\n\n| {} |\n|", self.title, self.header.join(" | "));
+        let row = |cells: &[String]| {
+            let cells: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
+            format!("| {} |\n", cells.join(" | "))
+        };
+        let mut s = format!("### {}\n\n{}|", self.title, row(&self.header));
         for _ in &self.header {
             s.push_str("---|");
         }
         s.push('\n');
         for r in &self.rows {
-            s.push_str(&format!("| {} |\n", r.join(" | ")));
+            s.push_str(&row(r));
         }
         s
     }
@@ -129,12 +143,13 @@ pub fn tables(r: &Report) -> Tables {
     let rho = r.config.sensor_radius;
     let names = crate::scenario::BUILTIN_NAMES;
     let mut out = Vec::new();
-    for (name, title, f, paper, unit, digits) in [
+    for (name, title, f, paper, paper_pct, unit, digits) in [
         (
             "table1",
             "Table I: travel time (s), mean ± std over reached runs",
             (|m: &RunRow| m.metrics.time_s) as fn(&RunRow) -> f64,
             PAPER_TIME,
+            PAPER_TIME_REDUCTION,
             "reduction %",
             1usize,
         ),
@@ -143,6 +158,7 @@ pub fn tables(r: &Report) -> Tables {
             "Table II: path length (m), mean ± std over reached runs",
             |m: &RunRow| m.metrics.path_length_m,
             PAPER_LENGTH,
+            PAPER_LENGTH_EFFICIENCY,
             "efficiency %",
             2,
         ),
@@ -169,16 +185,12 @@ pub fn tables(r: &Report) -> Tables {
                 reached(&hj),
                 format!("{:.digits$}", paper[i].0),
                 format!("{:.digits$}", paper[i].1),
-                format!("{:.1}", (paper[i].1 - paper[i].0) / paper[i].1 * 100.0),
+                format!("{}", paper_pct.0[i]),
                 pm(stat(&nt, f), digits),
                 reached(&nt),
             ]);
         }
         let avg = |v: &Vec<f64>| (v.len() == names.len()).then(|| mean_std(v)).flatten();
-        let (pa, pb) = (
-            paper.iter().map(|p| p.0).sum::<f64>() / 3.0,
-            paper.iter().map(|p| p.1).sum::<f64>() / 3.0,
-        );
         rows.push(vec![
             "Average".into(),
             pm(avg(&nn_means), digits),
@@ -186,9 +198,10 @@ pub fn tables(r: &Report) -> Tables {
             pct(avg(&nn_means), avg(&hj_means)),
             "".into(),
             "".into(),
-            format!("{pa:.digits$}"),
-            format!("{pb:.digits$}"),
-            format!("{:.1}", (pb - pa) / pb * 100.0),
+            // The paper's average row gives only the percentage.
+            "–".into(),
+            "–".into(),
+            format!("{}", paper_pct.1),
             "".into(),
             "".into(),
         ]);
@@ -292,45 +305,58 @@ pub fn tables(r: &Report) -> Tables {
                     .map(|r| r.metrics.safety_check_steps as f64)
                     .collect::<Vec<_>>(),
             );
-            rows.push(vec![
+            let ended = |reason| {
+                x.iter()
+                    .filter(|r| r.metrics.reason == Some(reason))
+                    .count()
+                    .to_string()
+            };
+            let mut row = vec![
                 scen.to_string(),
                 method.name().to_string(),
                 x.len().to_string(),
                 count(|r| r.metrics.reached),
                 count(|r| r.metrics.collided),
                 count(|r| r.metrics.violated),
-                count(|r| r.metrics.reason == Some(crate::sim::Reason::Timeout)),
-                count(|r| r.metrics.reason == Some(crate::sim::Reason::Stalled)),
-                count(|r| r.metrics.reason == Some(crate::sim::Reason::Looping)),
+                ended(Reason::Timeout),
+            ];
+            row.extend(SAFETY_EARLY.map(ended));
+            row.extend([
                 count(|r| r.metrics.left_world),
                 format!("{minc:.3}"),
                 compute.map_or("–".into(), |(m, _)| format!("{m:.4}")),
                 hold.map_or("–".into(), |(m, _)| format!("{m:.3}")),
                 checked.map_or("–".into(), |(m, _)| format!("{m:.1}")),
             ]);
+            rows.push(row);
         }
     }
-    out.push(Table {
-        name: "safety".into(),
-        title: format!("Safety and compute at sensor radius {rho} m"),
-        header: [
-            "scenario",
-            "method",
-            "runs",
-            "reached",
-            "collisions",
-            "unsafe-disc violations",
-            "timeouts",
-            "stalled",
-            "looping",
+    let mut header: Vec<String> = [
+        "scenario",
+        "method",
+        "runs",
+        "reached",
+        "collisions",
+        "unsafe-disc violations",
+        "timeouts",
+    ]
+    .map(String::from)
+    .to_vec();
+    header.extend(SAFETY_EARLY.map(|r| r.name().to_string()));
+    header.extend(
+        [
             "left the world",
             "min clearance m",
             "mean compute s",
             "mean hold s",
             "mean safety-check steps",
         ]
-        .map(String::from)
-        .to_vec(),
+        .map(String::from),
+    );
+    out.push(Table {
+        name: "safety".into(),
+        title: format!("Safety and compute at sensor radius {rho} m"),
+        header,
         rows,
     });
     out.push(Table {

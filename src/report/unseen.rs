@@ -55,6 +55,17 @@ impl UnseenRow {
         (self.metrics.reached && self.optimum_s > 0.0 && self.optimum_s.is_finite())
             .then(|| self.metrics.time_s / self.optimum_s)
     }
+
+    /// Time at which a run that ended early (not at the goal, not at the time limit) ended,
+    /// over the optimum.
+    pub fn ended_ratio(&self) -> Option<f64> {
+        let early = self
+            .metrics
+            .reason
+            .is_some_and(|r| r != Reason::Timeout && r != Reason::Collided);
+        (early && self.optimum_s > 0.0 && self.optimum_s.is_finite())
+            .then(|| self.metrics.time_s / self.optimum_s)
+    }
 }
 
 /// Every method on world `name`: the grid HJR at the configured sensor range, NeuroHJR (with its
@@ -134,6 +145,10 @@ pub fn unseen_table(rows: &[UnseenRow]) -> Table {
             let mut ratios: Vec<f64> = x.iter().filter_map(|r| r.ratio()).collect();
             ratios.sort_by(f64::total_cmp);
             let within = |k: f64| ratios.iter().filter(|&&q| q <= k).count().to_string();
+            let ended = x
+                .iter()
+                .filter_map(|r| r.ended_ratio())
+                .fold(None, |a: Option<f64>, q| Some(a.map_or(q, |a| a.max(q))));
             vec![
                 method.name().to_string(),
                 rule.map_or("–".into(), |r| r.name().to_string()),
@@ -142,16 +157,19 @@ pub fn unseen_table(rows: &[UnseenRow]) -> Table {
                 count(&|r| r.metrics.reached).to_string(),
                 within(1.10),
                 within(1.25),
-                early(Reason::Stalled).to_string(),
-                early(Reason::Looping).to_string(),
-                early(Reason::Unreachable).to_string(),
+            ]
+            .into_iter()
+            .chain(Reason::EARLY.map(|e| early(e).to_string()))
+            .chain([
                 early(Reason::Timeout).to_string(),
                 count(&|r| r.metrics.collided).to_string(),
                 count(&|r| r.metrics.violated).to_string(),
                 fmt(quantile(&ratios, 0.5)),
                 fmt(quantile(&ratios, 0.95)),
                 fmt(ratios.last().copied()),
-            ]
+                fmt(ended),
+            ])
+            .collect()
         })
         .collect();
     let mut worlds: Vec<&str> = rows.iter().map(|r| r.world.as_str()).collect();
@@ -172,18 +190,23 @@ pub fn unseen_table(rows: &[UnseenRow]) -> Table {
             "reached",
             "reached ≤ 1.10 × optimum",
             "reached ≤ 1.25 × optimum",
-            "stalled",
-            "looping",
-            "unreachable",
-            "timeouts",
-            "collisions",
-            "unsafe-disc violations",
-            "time / optimum median",
-            "p95",
-            "worst",
         ]
+        .into_iter()
         .map(String::from)
-        .to_vec(),
+        .chain(Reason::EARLY.map(|e| e.name().to_string()))
+        .chain(
+            [
+                "timeouts",
+                "collisions",
+                "unsafe-disc violations",
+                "time / optimum median",
+                "p95",
+                "worst",
+                "ended early: latest / optimum",
+            ]
+            .map(String::from),
+        )
+        .collect(),
         rows: out_rows,
     }
 }

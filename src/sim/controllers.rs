@@ -68,12 +68,10 @@ pub const MAX_REPLAN_NODES: usize = 401;
 /// for a world of size `world`: cells of `spacing`, finer in a world too small for 20 of them
 /// along its longer side, coarser where that would be more than [`MAX_REPLAN_NODES`]² nodes in
 /// all. The paper's 45 m world at 0.5 m: 91 × 91 nodes; a 400 m × 20 m corridor: 801 × 41
-/// (a square count, as before, made it 401 × 401 of 1 m × 0.05 m cells, and each level-set
-/// replan ≈ 70 s); a 1000 m square world: 401 × 401; a 1 m world: 21 × 21 (3 × 3 before, which
-/// found the goal unreachable from the start). Finer cells where the discs are small were
-/// tried and not kept: on 43 discs of R_d 0.5 m and on a line of 60 of R_d 0.15 m (45 m world)
-/// the runs were the same within 0.3 s at 8–58 × the compute time, the policy's safety check
-/// against the true discs doing the rest.
+/// (a square count would give 1 m × 0.05 m cells and a level-set time step 20 × too small); a
+/// 1000 m square world: 401 × 401; a 1 m world: 21 × 21 (3 × 3 would find the goal unreachable
+/// from the start). Finer cells where the discs are small give the same runs within 0.3 s at
+/// many times the compute (docs/method.md, "Alternatives considered").
 pub fn replan_nodes(world: Point, spacing: f64) -> usize {
     let long = world[0].max(world[1]);
     let short = world[0].min(world[1]);

@@ -9,8 +9,8 @@ pub use controllers::{
     HjrController, HjrControllerSettings, MAX_REPLAN_NODES, StraightController, replan_nodes,
 };
 pub use rollout::{
-    LOOP_CELL, LOOP_STEPS, Latency, Metrics, Reason, Rollout, RolloutConfig, RunEvent, RunRecord,
-    STALL_RADIUS, STALL_STEPS, TraceStep, rollout,
+    LOOP_CELL, LOOP_STEPS, Latency, Metrics, PROGRESS_M, PROGRESS_S, Reason, Rollout,
+    RolloutConfig, RunEvent, RunRecord, STALL_RADIUS, STALL_STEPS, TraceStep, rollout,
 };
 pub use sensor::Sensor;
 

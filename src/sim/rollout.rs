@@ -46,16 +46,22 @@ impl Default for RolloutConfig {
 }
 
 impl RolloutConfig {
-    /// The time limit of a run in a world of size `world`: `max_time` × max(1, (W + H) /
-    /// (90 m · u_max)), the half-perimeter against the paper world's 90 m at 1 m/s, so a 400 m
-    /// corridor gets 1400 s where 300 s could not cover its length. Never shorter than
-    /// `max_time`.
+    /// The time limit of a run in a world of size `world`: `max_time` × [`RolloutConfig::scale`],
+    /// so a 400 m corridor gets 1400 s where 300 s could not cover its length. Never shorter
+    /// than `max_time`.
     pub fn time_limit(&self, world: Point) -> f64 {
+        self.max_time * self.scale(world)
+    }
+
+    /// How much longer than in the paper's world a run in a world of size `world` may take:
+    /// max(1, (W + H) / (90 m · u_max)), the half-perimeter against the paper world's 90 m at
+    /// 1 m/s (1 where that is not finite).
+    pub fn scale(&self, world: Point) -> f64 {
         let scale = (world[0] + world[1]) / (90.0 * self.dynamics.u_max);
         if scale.is_finite() {
-            self.max_time * scale.max(1.0)
+            scale.max(1.0)
         } else {
-            self.max_time
+            1.0
         }
     }
 }
@@ -79,9 +85,23 @@ pub enum Reason {
     /// functions of the position, their mode and the map, so such a run goes round the same
     /// loop until the time limit.
     Looping,
+    /// The vehicle has come no closer to the goal (by [`PROGRESS_M`] of its distance to
+    /// the goal region) for [`PROGRESS_S`] seconds with nothing new sensed: it wanders, moving, where it is
+    /// neither still ([`Reason::Stalled`]) nor on a closed loop ([`Reason::Looping`]).
+    #[serde(rename = "no progress")]
+    NoProgress,
 }
 
 impl Reason {
+    /// The reasons a run ends early, before its time limit, without a collision: the order of
+    /// the tables' columns.
+    pub const EARLY: [Reason; 4] = [
+        Reason::Stalled,
+        Reason::Looping,
+        Reason::NoProgress,
+        Reason::Unreachable,
+    ];
+
     /// The name in the tables and the CLI's JSON.
     pub fn name(self) -> &'static str {
         match self {
@@ -90,6 +110,7 @@ impl Reason {
             Reason::Collided => "collided",
             Reason::Stalled => "stalled",
             Reason::Looping => "looping",
+            Reason::NoProgress => "no progress",
         }
     }
 }
@@ -110,6 +131,17 @@ pub const LOOP_STEPS: usize = 100;
 /// step at the box speed's minimum (0.1 m at 1 m/s × 0.1 s) times two, so that a loop's
 /// path, which passes within half a step of its earlier points, is caught on its second lap.
 pub const LOOP_CELL: f64 = 0.2;
+
+/// A run ends as [`Reason::NoProgress`] when it has not come [`PROGRESS_M`] closer to the goal
+/// than its best for this long, s of motion (hold time not counted; in the paper's world at u_max 1 m/s; scaled like the time
+/// limit, [`RolloutConfig::time_limit`]), with nothing new sensed. A route round an obstacle
+/// moves away from the goal for a few seconds; 30 s is a third of the paper world's
+/// half-perimeter at full speed.
+pub const PROGRESS_S: f64 = 30.0;
+
+/// See [`PROGRESS_S`]: the gain in the distance to the goal region ([`goal_distance`]) that
+/// counts as progress, m.
+pub const PROGRESS_M: f64 = 0.5;
 
 /// Where a run has been since the map last changed: for each [`LOOP_CELL`] and mode, the first
 /// and the last step that ended in it.
@@ -293,6 +325,9 @@ pub struct Rollout {
     visits: Visits,
     /// The last [`STALL_STEPS`] positions.
     recent: std::collections::VecDeque<Point>,
+    /// The closest the run has come to the goal ([`goal_distance`]) and the step it did, or
+    /// the step of the newest sensing when later ([`Reason::NoProgress`]).
+    best: (f64, usize),
     done: bool,
 }
 
@@ -349,6 +384,7 @@ impl Rollout {
             events: Vec::new(),
             visits: Visits::default(),
             recent: std::collections::VecDeque::with_capacity(STALL_STEPS + 1),
+            best: (goal_distance(p, world), 0),
         }
     }
 
@@ -393,6 +429,7 @@ impl Rollout {
             self.map.obstacles = self.sensor.seen().map(|i| self.sensed[i]).collect();
             self.version += 1;
             self.visits.clear();
+            self.best.1 = m.steps;
         }
         let obs = Observation {
             t: self.t,
@@ -477,6 +514,16 @@ impl Rollout {
         let still = |a: &Point| crate::scenario::dist(*a, q) < STALL_RADIUS;
         if self.recent.len() == STALL_STEPS && self.recent.iter().all(still) {
             m.reason = Some(Reason::Stalled);
+            self.done = true;
+            return;
+        }
+        let d = goal_distance(q, world);
+        // Motion time: a hold while a plan is computed is not wandering.
+        let since = (m.steps - self.best.1) as f64 * cfg.dynamics.dt;
+        if d <= self.best.0 - PROGRESS_M {
+            self.best = (d, m.steps);
+        } else if since >= PROGRESS_S * cfg.scale(world.world) {
+            m.reason = Some(Reason::NoProgress);
             self.done = true;
         }
     }

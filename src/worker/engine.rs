@@ -28,6 +28,12 @@ pub const FIELD_IDLE: usize = 128;
 pub const RUN_SHARE: f64 = 0.125;
 /// Control steps of a run between clock checks.
 const RUN_CHUNK: usize = 64;
+/// The most Monte Carlo runs one request may ask for (more is clamped to it).
+pub const MAX_MONTE_CARLO_RUNS: usize = 1000;
+/// The most sensor ranges one sweep request may list (the rest are dropped).
+pub const MAX_SWEEP_RANGES: usize = 16;
+/// The most nodes per axis of the grid T layer (a finer request is clamped to it).
+pub const MAX_GRID_T_NODES: usize = 721;
 
 /// A queued job.
 #[derive(Debug, Clone, PartialEq)]
@@ -210,7 +216,7 @@ impl Engine {
             }
             ToWorker::MonteCarlo { runs } => {
                 self.mc = Some(McJob {
-                    runs: runs.clamp(1, 1000),
+                    runs: runs.clamp(1, MAX_MONTE_CARLO_RUNS),
                     done: 0,
                     started: Instant::now(),
                 });
@@ -220,7 +226,7 @@ impl Engine {
                 for r in radii
                     .into_iter()
                     .filter(|r| r.is_finite() && *r > 0.0)
-                    .take(16)
+                    .take(MAX_SWEEP_RANGES)
                 {
                     todo.push_back((r, ControllerKind::NeuroHjr));
                     todo.push_back((r, ControllerKind::Hjr));
@@ -235,7 +241,7 @@ impl Engine {
                 self.sweep = None;
             }
             ToWorker::GridT { nodes } => {
-                self.grid_t_nodes = nodes.min(721);
+                self.grid_t_nodes = nodes.min(MAX_GRID_T_NODES);
                 self.jobs.retain(|j| *j != Job::GridT);
                 if self.grid_t_nodes >= 2 {
                     self.jobs.push_front(Job::GridT);

@@ -8,7 +8,10 @@ mod thread;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 
-pub use engine::{Engine, FIELD_EVERY_S, FIELD_IDLE, FIELD_TRAINING, RUN_SHARE, SNAPSHOT_EVERY_S};
+pub use engine::{
+    Engine, FIELD_EVERY_S, FIELD_IDLE, FIELD_TRAINING, MAX_GRID_T_NODES, MAX_MONTE_CARLO_RUNS,
+    MAX_SWEEP_RANGES, RUN_SHARE, SNAPSHOT_EVERY_S,
+};
 pub use protocol::{FromWorker, McRun, NetField, RunSettings, SweepRow, ToWorker, WorldSpec};
 #[cfg(not(target_arch = "wasm32"))]
 pub use thread::ThreadWorker;

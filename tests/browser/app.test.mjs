@@ -156,6 +156,9 @@ try {
     const liveRuns = lines.slice(editIdx).filter((l) => runRe.test(l.text)).length;
     results.live_runs_after_drag = liveRuns;
     await waitFor((t) => t === 'neurohjr: trained epochs=1800', 'retrain budget end (trained epochs=1800)', 120000, editIdx);
+    // The mouse off the world, so the picture (docs/app.png) has no hover box.
+    await page.mouse.move(5, 795);
+    await page.waitForTimeout(1500);
     const shot = path.join(outDir, 'live.png');
     await page.screenshot({ path: shot });
     results.screenshot_live = checkScreenshot(shot, 'live loop');

@@ -972,7 +972,7 @@ fn a_reach_retrain_samples_the_ground_an_edit_vacated() {
     // NeuroHJR-T's network still holds the barrier of a disc that an edit moved away, so the
     // retrain adds VACATED_POINTS uniform points within R_d + 1 m of the old centre (in the new
     // safe set and the world); with nothing vacated the samples are `sample`'s. The paper's kind
-    // resamples as before.
+    // resamples as `sample` does.
     use neurohjr::dynamics::unsafe_distance;
     let s = Scenario::builtin("scenario-1").unwrap();
     let cfg = SamplingConfig::default();

@@ -235,31 +235,35 @@ fn check_quick_tables(
                 .count()
                 .to_string()
         );
+        // Each early ending has its column, named as the reason, after the timeouts.
+        for reason in [
+            neurohjr::sim::Reason::Timeout,
+            neurohjr::sim::Reason::Stalled,
+            neurohjr::sim::Reason::Looping,
+            neurohjr::sim::Reason::NoProgress,
+        ] {
+            let name = if reason == neurohjr::sim::Reason::Timeout {
+                "timeouts"
+            } else {
+                reason.name()
+            };
+            assert_eq!(
+                row[col(&safety[0], name)],
+                runs.iter()
+                    .filter(|r| r.metrics.reason == Some(reason))
+                    .count()
+                    .to_string(),
+                "{name}"
+            );
+        }
         assert_eq!(
-            row[7],
-            runs.iter()
-                .filter(|r| r.metrics.reason == Some(neurohjr::sim::Reason::Stalled))
-                .count()
-                .to_string()
-        );
-        assert_eq!(
-            row[8],
-            runs.iter()
-                .filter(|r| r.metrics.reason == Some(neurohjr::sim::Reason::Looping))
-                .count()
-                .to_string()
-        );
-        assert_eq!(
-            row[9],
+            row[col(&safety[0], "left the world")],
             runs.iter()
                 .filter(|r| r.metrics.left_world)
                 .count()
                 .to_string()
         );
     }
-    assert_eq!(safety[0][7], "stalled");
-    assert_eq!(safety[0][8], "looping");
-    assert_eq!(safety[0][9], "left the world");
     for name in [
         "table1",
         "table2",
@@ -310,16 +314,36 @@ fn check_quick_tables(
 
 /// The unseen-world benchmark's `runs` over `worlds` worlds and its table `t` (header first):
 /// every method on every world, and counts that add up to the worlds and agree with the runs.
+/// The index of the column named `name` in `header`.
+fn col(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column `{name}` in {header:?}"))
+}
+
 fn check_unseen(runs: &[neurohjr::report::UnseenRow], t: &[Vec<String>], worlds: usize) {
     // Per world: the grid HJR, NeuroHJR by 2 rules at 3 radii, NeuroHJR-T alone.
     assert_eq!(runs.len(), worlds * 8);
     assert!(runs.iter().all(|r| r.optimum_s > 30.0), "an optimum");
     assert_eq!(t.len(), 1 + 8, "a row per method, rule and radius");
     let n = |c: &str| c.parse::<usize>().unwrap();
+    let h = &t[0];
     for row in &t[1..] {
         assert_eq!(n(&row[3]), worlds, "{row:?}");
         // Reached, or ended by one of the reasons (a collision ends a run).
-        let ended: usize = [4, 7, 8, 9, 10, 11].iter().map(|&i| n(&row[i])).sum();
+        let ended: usize = [
+            "reached",
+            "stalled",
+            "looping",
+            "no progress",
+            "unreachable",
+            "timeouts",
+            "collisions",
+        ]
+        .iter()
+        .map(|c| n(&row[col(h, c)]))
+        .sum();
         assert_eq!(ended, worlds, "{row:?}");
         assert!(
             n(&row[5]) <= n(&row[6]) && n(&row[6]) <= n(&row[4]),
@@ -332,7 +356,7 @@ fn check_unseen(runs: &[neurohjr::report::UnseenRow], t: &[Vec<String>], worlds:
             .filter(|r| r.metrics.reached)
             .count();
         assert_eq!(n(&row[4]), reached, "{row:?}");
-        for c in &row[13..] {
+        for c in &row[col(h, "time / optimum median")..] {
             assert!(c == "–" || c.parse::<f64>().unwrap() > 0.5, "{row:?}");
         }
     }
@@ -554,4 +578,299 @@ fn table_three_covers_random_worlds_and_both_switching_rules() {
     let mut many = cfg.clone();
     many.ablation_random_seeds = (0..101).collect();
     assert!(reproduce(&many, &models, &mut |_, _| {}).is_err());
+}
+
+/// Every learned run of [`unseen_runs`] on random worlds `seeds` (NeuroHJR by both rules at
+/// ρ 3 / 5 / 7 m, and NeuroHJR-T alone when `reach_epochs` is given) either reaches the goal
+/// within 2 × the sweep solver's optimum or ends early with a reason (stalled, looping, no
+/// progress, unreachable), also within 2 × the optimum: none wanders to the time limit, none
+/// collides. The grid HJR reaches every world.
+fn learned_runs_end_within_twice_the_optimum(seeds: &[u64], reach_epochs: Option<usize>) {
+    use neurohjr::pinn::{Preset, TrainConfig, Trainer};
+    use neurohjr::scenario::{Placement, Scenario};
+    let train = |s: &Scenario, preset: Preset, epochs: Option<usize>| {
+        let mut cfg = TrainConfig::preset(preset);
+        if let Some(e) = epochs {
+            cfg.epochs = e;
+        }
+        let mut tr = Trainer::new(s, cfg, None).unwrap();
+        tr.train(cfg.epochs, &mut |_| true);
+        tr.weights().unwrap()
+    };
+    let cfg = ReproduceConfig::default();
+    let mut summary = Vec::new();
+    for &seed in seeds {
+        let s = Scenario::random(seed, 10, Placement::Corridor(7.0)).unwrap();
+        let w = train(&s, Preset::Interactive, None);
+        let wt = reach_epochs.map(|e| train(&s, Preset::Reach, Some(e)));
+        let name = format!("random-{seed}");
+        for row in unseen_runs(&name, &s, &w, wt.as_ref(), &cfg) {
+            let m = &row.metrics;
+            let ratio = m.time_s / row.optimum_s;
+            let what = format!(
+                "{name} {} {:?} ρ {}: reached {} reason {:?} at {:.1} s = {ratio:.2} × {:.1} s",
+                row.method.name(),
+                row.switch,
+                row.sensor_range,
+                m.reached,
+                m.reason,
+                m.time_s,
+                row.optimum_s
+            );
+            summary.push(what.clone());
+            assert!(row.optimum_s.is_finite() && row.optimum_s > 0.0, "{what}");
+            assert!(!m.collided, "{what}");
+            if !row.method.is_network() {
+                assert!(m.reached, "the grid HJR: {what}");
+                continue;
+            }
+            assert!(
+                m.reached || row.ended_ratio().is_some(),
+                "neither reached nor ended early: {what}"
+            );
+            assert!(ratio <= 2.0, "past 2 × the optimum: {what}");
+        }
+    }
+    println!("{}", summary.join("\n"));
+}
+
+#[test]
+fn learned_routes_reach_or_end_early_within_twice_the_optimum_on_random_worlds() {
+    learned_runs_end_within_twice_the_optimum(&[9101, 9102, 9103], None);
+}
+
+#[test]
+#[ignore = "long: NeuroHJR-T's 15 000 training steps on each world; scripts/test.sh --long"]
+fn learned_routes_with_neurohjr_t_reach_or_end_early_within_twice_the_optimum() {
+    learned_runs_end_within_twice_the_optimum(&[9101, 9102, 9103, 9104, 9105], Some(15_000));
+}
+
+/// A scaling study's CSV in `bench --scaling`'s layout: NeuroHJR reaching in `nn` of 10 runs
+/// at 10, 20 and 30 discs, the grid HJR always.
+fn scaling_csv(nn: [usize; 3]) -> String {
+    let mut s = String::from(neurohjr::bench::scaling::CSV_HEADER);
+    s.push('\n');
+    for (i, n) in [10, 20, 30].into_iter().enumerate() {
+        s += &format!("solve,sweep,{n},181,100,{},3,,,,,,,,\n", 5.0 + i as f64);
+        s += &format!(
+            "solve,levelset,{n},181,100,{},3,,,,,,,,\n",
+            700.0 + i as f64
+        );
+        s += &format!("replan,hjr,{n},91,100,{},3,,,,,,,,\n", 100.0 + i as f64);
+        s += &format!("train_epoch,neurohjr,{n},0,100,56,3,,,,,,,,\n");
+        s += &format!("policy_query,neurohjr,{n},0,100,0.015,2001,,,,,,,,\n");
+        s += &format!(
+            "monte_carlo,neurohjr,{n},0,100,,10,{},40.0,0.01,0,0,0.2,timeout=1,39.0\n",
+            nn[i] as f64 / 10.0
+        );
+        s += &format!(
+            "monte_carlo,hjr,{n},0,100,,10,1,41.0,{},0,1,-0.05,,39.0\n",
+            1.0 + i as f64
+        );
+    }
+    s += "solve,sweep,10,91,0,1.9,3,,,,,,,,\nsolve,levelset,10,91,0,109,3,,,,,,,,\n";
+    s
+}
+
+#[test]
+fn the_paper_columns_print_the_papers_own_figures() {
+    // Tables I and II quote the paper's reduction and efficiency as it prints them (24.3 / 26.7
+    // / 22.8, average 24.6; 3.15 / 3.61 / 1.98, average 2.91), not recomputed from its times.
+    let r = reproduce(&bookkeeping_config(), &untrained_model, &mut |_, _| {}).unwrap();
+    let t = tables(&r);
+    let col = |name: &str, h: &str| {
+        let t = t.iter().find(|t| t.name == name).unwrap();
+        let i = t.header.iter().position(|c| c == h).unwrap();
+        t.rows.iter().map(|r| r[i].clone()).collect::<Vec<_>>()
+    };
+    assert_eq!(
+        col("table1", "reduction % (paper)"),
+        ["24.3", "26.7", "22.8", "24.6"]
+    );
+    assert_eq!(
+        col("table2", "efficiency % (paper)"),
+        ["3.15", "3.61", "1.98", "2.91"]
+    );
+    assert_eq!(col("table1", "HJR (paper)"), ["59.3", "105.4", "70.8", "–"]);
+}
+
+#[test]
+fn the_scaling_csv_parses_and_a_ragged_line_is_refused() {
+    use neurohjr::report::publish::{PublishError, Scaling};
+    let s = Scaling::parse(&scaling_csv([10, 10, 10])).unwrap();
+    assert_eq!(s.rows.len(), 3 * 7 + 2);
+    assert_eq!(s.rows[0]["measurement"], "solve");
+    let bad = format!("{}\nsolve,sweep,1\n", neurohjr::bench::scaling::CSV_HEADER);
+    assert_eq!(
+        Scaling::parse(&bad),
+        Err(PublishError::Ragged {
+            line: 2,
+            found: 3,
+            expected: 15
+        })
+    );
+}
+
+#[test]
+fn a_marked_block_is_replaced_and_a_missing_one_is_an_error() {
+    use neurohjr::report::publish::replace_block;
+    let text = "a\n<!-- claims:begin -->\nold\n<!-- claims:end -->\nb\n";
+    let out = replace_block(text, "claims", "| new |").unwrap();
+    assert_eq!(
+        out,
+        "a\n<!-- claims:begin -->\n| new |\n<!-- claims:end -->\nb\n"
+    );
+    // Idempotent: the same content again gives the same text.
+    assert_eq!(replace_block(&out, "claims", "| new |").unwrap(), out);
+    assert!(replace_block("no block", "claims", "x").is_err());
+    assert!(replace_block("<!-- claims:begin --> only", "claims", "x").is_err());
+}
+
+#[test]
+fn the_claims_follow_the_runs_and_the_scaling_study() {
+    use neurohjr::report::publish::{Scaling, claims, claims_table};
+    let r = reproduce(&bookkeeping_config(), &untrained_model, &mut |_, _| {}).unwrap();
+    let all = Scaling::parse(&scaling_csv([10, 10, 10])).unwrap();
+    let c = claims(&r, &all).unwrap();
+    assert_eq!(c.len(), 5);
+    // Safety: the counts are the runs' own.
+    let nn: Vec<_> = r
+        .runs
+        .iter()
+        .filter(|x| x.method == McMethod::NeuroHjr && x.sensor_radius == 5.0)
+        .filter(|x| x.switch == r.config.switch)
+        .collect();
+    let collided = nn.iter().filter(|x| x.metrics.collided).count();
+    assert!(
+        c[0].ours.starts_with(&format!(
+            "NeuroHJR: collisions in {collided} of {} runs",
+            nn.len()
+        )),
+        "{}",
+        c[0].ours
+    );
+    assert_eq!(c[0].verdict.starts_with("does not hold"), collided > 0);
+    // The paper's figures as printed.
+    assert!(c[1].paper.starts_with("24.6 %"), "{}", c[1].paper);
+    assert!(c[2].paper.starts_with("2.91 %"), "{}", c[2].paper);
+    assert!(
+        c[3].paper.starts_with("80.6 / 77.3 / 72.2 s"),
+        "{}",
+        c[3].paper
+    );
+    // Scaling: NeuroHJR reaching at every count holds; failing beyond 20 discs holds only for
+    // the cost, and says where.
+    assert_eq!(c[4].verdict, "holds");
+    let part = claims(&r, &Scaling::parse(&scaling_csv([10, 9, 2])).unwrap()).unwrap();
+    assert!(
+        part[4].verdict.contains("up to 20 discs"),
+        "{}",
+        part[4].verdict
+    );
+    assert!(part[4].ours.contains("1.00 → 3.00 s"), "{}", part[4].ours);
+    let table = claims_table(&c);
+    assert_eq!(table.lines().count(), 2 + 5);
+    assert!(table.starts_with("| claim | paper | ours | verdict |"));
+}
+
+#[test]
+fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
+    use neurohjr::report::publish::{
+        Machine, ResultsInput, Scaling, performance_page, results_page,
+    };
+    let cfg = ReproduceConfig {
+        accuracy_nodes: 31,
+        unseen: 1,
+        ..bookkeeping_config()
+    };
+    let r = reproduce(&cfg, &untrained_model, &mut |_, _| {}).unwrap();
+    let scaling = Scaling::parse(&scaling_csv([10, 10, 10])).unwrap();
+    let machine = Machine {
+        cpu: "Test CPU".into(),
+        cores: 2,
+    };
+    let page = results_page(&ResultsInput {
+        paper: &r,
+        interactive: &r,
+        scaling: &scaling,
+        machine: &machine,
+        wall_s: [Some(125.0), None, Some(60.0)],
+        figures: vec![("a.png".into(), "The first figure".into())],
+    })
+    .unwrap();
+    for t in tables(&r) {
+        assert!(page.contains(&t.title), "missing {}", t.title);
+    }
+    assert!(page.contains("![The first figure](figures/a.png)"));
+    assert!(page.contains("Test CPU, 2 logical cores"));
+    assert!(page.contains("| 2 min 5 s |") && page.contains("| – |"));
+    assert!(page.contains("| claim | paper | ours | verdict |"));
+    assert!(page.contains("Monte Carlo against the number of obstacles"));
+    // Every table row of the page has as many cells as its header (escaped bars aside).
+    let mut width = None;
+    for line in page.lines() {
+        if line.starts_with('|') {
+            let n = line.replace("\\|", "").matches('|').count();
+            let w = *width.get_or_insert(n);
+            assert_eq!(n, w, "a ragged row: {line}");
+        } else {
+            width = None;
+        }
+    }
+    let lines: Vec<serde_json::Value> = [
+        r#"{"bench":"solve_sweep_181","median_ms":8.0,"min_ms":7.5,"runs":9}"#,
+        r#"{"bench":"pinn_epoch_13000","median_ms":56.0,"min_ms":50.0,"runs":5}"#,
+    ]
+    .iter()
+    .map(|l| serde_json::from_str(l).unwrap())
+    .collect();
+    let perf = performance_page(&lines, &machine, "solve_sweep_181");
+    assert!(
+        perf.contains("| `solve_sweep_181` | 9 | 8.00 | 7.50 | 1.00 |"),
+        "{perf}"
+    );
+    assert!(
+        perf.contains("| `pinn_epoch_13000` | 5 | 56.0 | 50.0 | 7.00 |"),
+        "{perf}"
+    );
+}
+
+#[test]
+fn the_readme_block_holds_the_claims_and_the_unseen_worlds_at_a_glance() {
+    use neurohjr::report::publish::{Scaling, methods_table, readme_block, replace_block};
+    let cfg = ReproduceConfig {
+        accuracy_nodes: 31,
+        unseen: 1,
+        ..bookkeeping_config()
+    };
+    let r = reproduce(&cfg, &untrained_model, &mut |_, _| {}).unwrap();
+    let scaling = Scaling::parse(&scaling_csv([10, 10, 10])).unwrap();
+    let block = readme_block(&r, &r, &scaling).unwrap();
+    assert!(block.contains("(1 Monte Carlo runs per scenario and method, the interactive preset"));
+    assert!(block.contains("| claim | paper | ours | verdict |"));
+    // One row per method at ρ 5 m: the grid HJR, NeuroHJR by both rules, NeuroHJR-T alone, each
+    // over the random world and the four hard ones.
+    let m = methods_table(&r, 5.0);
+    let rows: Vec<&str> = m.lines().skip(2).collect();
+    assert_eq!(rows.len(), 4, "{m}");
+    assert!(
+        rows.iter().all(|l| l.split(" | ").nth(2) == Some("5")),
+        "{m}"
+    );
+    assert!(block.contains(&m));
+    assert!(block.contains("All three methods once from the start of 5 worlds"));
+    // It lands in the README's marked block.
+    let readme = "x\n<!-- results:begin -->\n<!-- results:end -->\n";
+    assert!(
+        replace_block(readme, "results", &block)
+            .unwrap()
+            .contains(&m)
+    );
+    // Without the benchmark the block is the claims alone.
+    let quiet = reproduce(&bookkeeping_config(), &untrained_model, &mut |_, _| {}).unwrap();
+    assert!(
+        !readme_block(&quiet, &quiet, &scaling)
+            .unwrap()
+            .contains("All three methods")
+    );
 }

@@ -541,3 +541,56 @@ fn a_vehicle_that_stops_ends_early_as_stalled_and_a_slow_one_does_not() {
         rec.metrics
     );
 }
+
+#[test]
+fn a_vehicle_that_wanders_without_coming_closer_ends_early_as_no_progress() {
+    // Round the goal at 1 m/s, 30 m from it: a lap (188 s) is far longer than the progress
+    // window, so the run neither stalls nor loops, and never comes 0.5 m closer than its best.
+    let s = Scenario::default();
+    let g = s.goal;
+    let mut ctrl = FieldController(move |p: [f64; 2]| {
+        let r = [p[0] - g[0], p[1] - g[1]];
+        let n = r[0].hypot(r[1]).max(1e-9);
+        [-r[1] / n, r[0] / n]
+    });
+    let start = [g[0] - 30.0, g[1]];
+    let rec = rollout(&s, start, None, &mut ctrl, &RolloutConfig::default());
+    assert_eq!(
+        rec.metrics.reason,
+        Some(Reason::NoProgress),
+        "{:?}",
+        rec.metrics
+    );
+    assert!(
+        (rec.metrics.time_s - PROGRESS_S).abs() < 0.15,
+        "{:?}",
+        rec.metrics
+    );
+    // Each newly sensed obstacle restarts the window: one disc on the circle, sensed partway
+    // round, ends the run a whole window after its sensing.
+    let at = [g[0] - 30.0 * (0.5f64).cos(), g[1] - 30.0 * (0.5f64).sin()];
+    let t = Scenario {
+        obstacles: vec![[at[0] - 4.0, at[1] - 4.0]],
+        ..Scenario::default()
+    };
+    let rec = rollout(&t, start, None, &mut ctrl, &RolloutConfig::default());
+    let sensed_at = rec
+        .events
+        .iter()
+        .find_map(|e| match e {
+            RunEvent::Sensed { t, .. } => Some(*t),
+            _ => None,
+        })
+        .expect("the disc is sensed on the way round");
+    assert_eq!(
+        rec.metrics.reason,
+        Some(Reason::NoProgress),
+        "{:?}",
+        rec.metrics
+    );
+    assert!(
+        (rec.metrics.time_s - sensed_at - PROGRESS_S).abs() < 0.15,
+        "sensed at {sensed_at}: {:?}",
+        rec.metrics
+    );
+}

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Regenerates every measured figure of the docs: both presets' reproductions, the scaling
+# study and the benchmarks, then `neurohjr publish` writes docs/results.md,
+# docs/performance.md, docs/figures/, docs/data/ and the README's claim table from them.
+# About 1 h 15 min on 2 cores (the paper preset's three networks are most of it); OUT=DIR puts
+# the raw outputs elsewhere (default out/), and a second run reuses the trained networks.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT=${OUT:-out}
+export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/neurohjr/target}
+cargo build --release
+B=$CARGO_TARGET_DIR/release/neurohjr
+# Runs a command and writes its wall time, s, to DIR/wall_s.txt.
+timed() {
+  local dir=$1
+  shift
+  mkdir -p "$dir"
+  local s
+  s=$(date +%s)
+  "$@"
+  echo $(($(date +%s) - s)) >"$dir/wall_s.txt"
+}
+echo "== reproduce, paper preset"
+timed "$OUT/paper" "$B" reproduce --runs 50 --verify 1000 --unseen 0 --out "$OUT/paper" >/dev/null
+echo "== reproduce, interactive preset with the unseen worlds"
+timed "$OUT/interactive" "$B" reproduce --preset interactive --runs 50 --verify 1000 --unseen 20 \
+  --out "$OUT/interactive" >/dev/null
+echo "== bench --scaling"
+timed "$OUT/scaling" "$B" bench --scaling --out "$OUT/scaling" >"$OUT/scaling.jsonl"
+echo "== bench"
+"$B" bench >"$OUT/bench.jsonl"
+"$B" publish --paper "$OUT/paper" --interactive "$OUT/interactive" --scaling "$OUT/scaling" \
+  --bench "$OUT/bench.jsonl"

@@ -2,8 +2,9 @@
 # Regenerates every measured figure of the docs: both presets' reproductions, the scaling
 # study and the benchmarks, then `neurohjr publish` writes docs/results.md,
 # docs/performance.md, docs/figures/, docs/data/ and the README's claim table from them.
-# About 1 h 15 min on 2 cores (the paper preset's three networks are most of it); OUT=DIR puts
-# the raw outputs elsewhere (default out/), and a second run reuses the trained networks.
+# The paper preset's three trainings are most of its time (docs/results.md gives each step's
+# wall time); OUT=DIR puts the raw outputs elsewhere (default out/), and a second run reuses
+# the trained networks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-out}

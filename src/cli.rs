@@ -584,19 +584,6 @@ const FIGURES: [(&str, &str, &str, &str); 11] = [
     ),
 ];
 
-/// The CSVs a reproduction writes that the docs keep beside the page.
-const REPORT_CSVS: [&str; 9] = [
-    "table1",
-    "table2",
-    "table3",
-    "safety",
-    "accuracy",
-    "reach_accuracy",
-    "verification",
-    "training",
-    "unseen",
-];
-
 /// `publish`: the pages from the measuring commands' outputs.
 fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     use neurohjr::report::publish::{self, Machine, ResultsInput, Scaling};
@@ -668,14 +655,13 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     };
     copy(scaling_path.clone(), data_dir.join("scaling.csv"))?;
     let _ = std::fs::remove_file(figures_dir.join("scaling.csv"));
-    for (key, dir) in [("paper", &a.paper), ("interactive", &a.interactive)] {
+    // The tables' CSVs, written from the reports by this build (the same as the pages).
+    for (key, report) in [("paper", &paper), ("interactive", &interactive)] {
         let d = data_dir.join(key);
         std::fs::create_dir_all(&d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
-        for name in REPORT_CSVS {
-            let src = dir.join(format!("{name}.csv"));
-            if src.exists() {
-                copy(src, d.join(format!("{name}.csv")))?;
-            }
+        for t in neurohjr::report::tables(report) {
+            let p = d.join(format!("{}.csv", t.name));
+            std::fs::write(&p, t.csv()).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
         }
     }
     copy(a.bench.clone(), data_dir.join("bench.jsonl"))?;

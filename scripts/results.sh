@@ -4,7 +4,8 @@
 # docs/performance.md, docs/figures/, docs/data/ and the README's claim table from them.
 # The paper preset's three trainings are most of its time (docs/results.md gives each step's
 # wall time); OUT=DIR puts the raw outputs elsewhere (default out/), and a second run reuses
-# the trained networks.
+# the trained networks. PAPER=0 leaves the paper preset out: the pages then judge the claims
+# on the interactive preset and say so.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-out}
@@ -21,8 +22,12 @@ timed() {
   "$@"
   echo $(($(date +%s) - s)) >"$dir/wall_s.txt"
 }
-echo "== reproduce, paper preset"
-timed "$OUT/paper" "$B" reproduce --runs 50 --verify 1000 --unseen 0 --out "$OUT/paper" >/dev/null
+paper=()
+if [[ ${PAPER:-1} != 0 ]]; then
+  echo "== reproduce, paper preset"
+  timed "$OUT/paper" "$B" reproduce --runs 50 --verify 1000 --unseen 0 --out "$OUT/paper" >/dev/null
+  paper=(--paper "$OUT/paper")
+fi
 echo "== reproduce, interactive preset with the unseen worlds"
 timed "$OUT/interactive" "$B" reproduce --preset interactive --runs 50 --verify 1000 --unseen 20 \
   --out "$OUT/interactive" >/dev/null
@@ -30,5 +35,5 @@ echo "== bench --scaling"
 timed "$OUT/scaling" "$B" bench --scaling --out "$OUT/scaling" >"$OUT/scaling.jsonl"
 echo "== bench"
 "$B" bench >"$OUT/bench.jsonl"
-"$B" publish --paper "$OUT/paper" --interactive "$OUT/interactive" --scaling "$OUT/scaling" \
+"$B" publish "${paper[@]}" --interactive "$OUT/interactive" --scaling "$OUT/scaling" \
   --bench "$OUT/bench.jsonl"

@@ -488,14 +488,14 @@ static IO_FAILED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool:
 /// Exit status of an I/O failure (standard output closed or full).
 const EXIT_IO: i32 = 1;
 
-/// Reads a text file of at most [`MAX_INPUT_BYTES`] (so that `/dev/zero` or a huge file is
-/// refused instead of exhausting memory); `what` names it in the error.
 /// Arguments of `publish`.
 #[derive(clap::Args, Debug)]
 struct PublishArgs {
-    /// Output folder of the paper preset's `reproduce`.
+    /// Output folder of the paper preset's `reproduce`; without it the claims are judged on
+    /// the interactive preset, the pages say so, and the paper preset's figures and tables
+    /// are left out.
     #[arg(long)]
-    paper: PathBuf,
+    paper: Option<PathBuf>,
     /// Output folder of the interactive preset's `reproduce`.
     #[arg(long)]
     interactive: PathBuf,
@@ -592,7 +592,7 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
         let text = read_text(&path, "report")?;
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
     };
-    let paper = load(&a.paper)?;
+    let paper = a.paper.as_ref().map(load).transpose()?;
     let interactive = load(&a.interactive)?;
     let scaling_path = a.scaling.join("scaling.csv");
     let scaling = Scaling::parse(&read_text(&scaling_path, "scaling study")?)
@@ -624,7 +624,10 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     let mut figures = Vec::new();
     for (key, file, name, caption) in FIGURES {
         let dir = match key {
-            "paper" => &a.paper,
+            "paper" => match &a.paper {
+                Some(d) => d,
+                None => continue,
+            },
             "interactive" => &a.interactive,
             _ => &a.scaling,
         };
@@ -643,7 +646,7 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     if let Ok(entries) = std::fs::read_dir(&figures_dir) {
         for e in entries.flatten() {
             let n = e.file_name().to_string_lossy().to_string();
-            if n.ends_with(".png") && !FIGURES.iter().any(|f| f.2 == n) {
+            if n.ends_with(".png") && !figures.iter().any(|(f, _)| *f == n) {
                 let _ = std::fs::remove_file(e.path());
             }
         }
@@ -656,7 +659,9 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     copy(scaling_path.clone(), data_dir.join("scaling.csv"))?;
     let _ = std::fs::remove_file(figures_dir.join("scaling.csv"));
     // The tables' CSVs, written from the reports by this build (the same as the pages).
-    for (key, report) in [("paper", &paper), ("interactive", &interactive)] {
+    let _ = std::fs::remove_dir_all(data_dir.join("paper"));
+    let reports = [("paper", paper.as_ref()), ("interactive", Some(&interactive))];
+    for (key, report) in reports.into_iter().filter_map(|(k, r)| r.map(|r| (k, r))) {
         let d = data_dir.join(key);
         std::fs::create_dir_all(&d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
         for t in neurohjr::report::tables(report) {
@@ -666,11 +671,15 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     }
     copy(a.bench.clone(), data_dir.join("bench.jsonl"))?;
     let input = ResultsInput {
-        paper: &paper,
+        paper: paper.as_ref(),
         interactive: &interactive,
         scaling: &scaling,
         machine: &machine,
-        wall_s: [wall(&a.paper), wall(&a.interactive), wall(&a.scaling)],
+        wall_s: [
+            a.paper.as_ref().and_then(|d| wall(d)),
+            wall(&a.interactive),
+            wall(&a.scaling),
+        ],
         figures,
     };
     let page = publish::results_page(&input).map_err(|e| e.to_string())?;
@@ -682,7 +691,7 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
         a.docs.join("performance.md"),
         &publish::performance_page(&lines, &machine, "solve_sweep_181"),
     )?;
-    let block = publish::readme_block(&paper, &interactive, &scaling).map_err(|e| e.to_string())?;
+    let block = publish::readme_block(paper.as_ref(), &interactive, &scaling).map_err(|e| e.to_string())?;
     let readme = read_text(&a.readme, "README")?;
     let readme = publish::replace_block(&readme, "results", &block)
         .map_err(|e| format!("{}: {e}", a.readme.display()))?;
@@ -691,12 +700,14 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
         "wrote {}, {}, {} figures and {}",
         a.docs.join("results.md").display(),
         a.docs.join("performance.md").display(),
-        FIGURES.len(),
+        input.figures.len(),
         a.readme.display()
     );
     Ok(())
 }
 
+/// Reads a text file of at most [`MAX_INPUT_BYTES`] (so that `/dev/zero` or a huge file is
+/// refused instead of exhausting memory); `what` names it in the error.
 fn read_text(path: &PathBuf, what: &str) -> Result<String, String> {
     use std::io::Read;
     let f = std::fs::File::open(path)

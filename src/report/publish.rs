@@ -217,7 +217,7 @@ pub fn claims(paper: &Report, scaling: &Scaling) -> Result<Vec<Claim>, PublishEr
     let nn = runs_of(paper, McMethod::NeuroHjr, rho, None);
     let hj = runs_of(paper, McMethod::Hjr, rho, None);
     if nn.is_empty() || hj.is_empty() {
-        return Err(PublishError::NoRuns("paper-preset"));
+        return Err(PublishError::NoRuns("judged"));
     }
     let mut out = Vec::new();
     // 1. Safety.
@@ -438,11 +438,15 @@ pub fn methods_table(r: &Report, rho: f64) -> String {
 
 /// The README's results block: the claim table and the unseen worlds at a glance, each with a
 /// sentence saying where its figures come from.
+///
+/// The claims are judged on `paper`, the paper preset's reproduction, where there is one, and
+/// otherwise on `interactive`, which the block then names.
 pub fn readme_block(
-    paper: &Report,
+    paper: Option<&Report>,
     interactive: &Report,
     scaling: &Scaling,
 ) -> Result<String, PublishError> {
+    let paper = paper.unwrap_or(interactive);
     let claims = claims(paper, scaling)?;
     let worlds = {
         let mut w: Vec<&str> = interactive
@@ -502,8 +506,9 @@ pub fn replace_block(text: &str, name: &str, content: &str) -> Result<String, Pu
 /// What the results page is written from.
 #[derive(Debug, Clone)]
 pub struct ResultsInput<'a> {
-    /// The paper preset's reproduction.
-    pub paper: &'a Report,
+    /// The paper preset's reproduction, where it was run; without it the claims are judged
+    /// on the interactive preset and the page says so.
+    pub paper: Option<&'a Report>,
     /// The interactive preset's reproduction (with NeuroHJR-T and the unseen worlds).
     pub interactive: &'a Report,
     /// The scaling study.
@@ -679,8 +684,9 @@ fn fmt_sig(v: f64) -> String {
 /// The results page: how it was made, the claim table, the figures, then every table of
 /// both reproductions and the scaling study.
 pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
-    let claims = claims(inp.paper, inp.scaling)?;
-    let (p, i) = (&inp.paper.config, &inp.interactive.config);
+    let judged = inp.paper.unwrap_or(inp.interactive);
+    let claims = claims(judged, inp.scaling)?;
+    let i = &inp.interactive.config;
     let mut s = String::new();
     s.push_str(
         "# Results\n\n<!-- Written by `bash scripts/results.sh` (`neurohjr publish`); edit the \
@@ -691,22 +697,36 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
          paper's own figures are quoted as it prints them, in columns marked *paper*.\n\n",
         inp.machine.describe()
     ));
+    s.push_str("| command | what | wall time |\n|---|---|---|\n");
+    if let Some(paper) = inp.paper {
+        let p = &paper.config;
+        s.push_str(&format!(
+            "| `neurohjr reproduce --runs {} --verify {} --unseen 0` | the paper preset ({} \
+             training epochs a network) | {} |\n",
+            p.runs,
+            p.verify_k,
+            crate::pinn::TrainConfig::preset(p.preset).epochs,
+            minutes(inp.wall_s[0]),
+        ));
+    }
     s.push_str(&format!(
-        "| command | what | wall time |\n|---|---|---|\n| `neurohjr reproduce --runs {} \
-         --verify {} --unseen 0` | the paper preset ({} training epochs a network) | {} |\n| \
-         `neurohjr reproduce --preset interactive --runs {} --verify {} --unseen {}` | the \
+        "| `neurohjr reproduce --preset interactive --runs {} --verify {} --unseen {}` | the \
          interactive preset, NeuroHJR-T and the unseen worlds | {} |\n| `neurohjr bench \
          --scaling` | compute and outcome against the obstacle count | {} |\n\n",
-        p.runs,
-        p.verify_k,
-        crate::pinn::TrainConfig::preset(p.preset).epochs,
-        minutes(inp.wall_s[0]),
         i.runs,
         i.verify_k,
         i.unseen,
         minutes(inp.wall_s[1]),
         minutes(inp.wall_s[2]),
     ));
+    if inp.paper.is_none() {
+        s.push_str(
+            "This page was written without the paper preset's reproduction (`neurohjr publish` \
+             without `--paper`): the claims below are judged on the interactive preset's \
+             networks, trained in seconds rather than the paper's 10 000 epochs, and the paper \
+             preset's section is absent. `bash scripts/results.sh` runs both.\n\n",
+        );
+    }
     s.push_str(&format!(
         "Both reproductions charge the grid HJR's replans and NeuroHJR's network evaluations \
          as hold time with the modelled latency ({:.2e} s per grid node update, {:.2e} s per \
@@ -714,9 +734,12 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
          machine except the wall-time column \"mean compute s\". Statistics cover the runs that \
          reached the goal; the \"reached\" cells say how many did and how the others ended \
          (`docs/method.md`, \"How a run ends\").\n\n",
-        p.calibration.grid_s_per_unit, p.calibration.nn_s_per_eval
+        judged.config.calibration.grid_s_per_unit, judged.config.calibration.nn_s_per_eval
     ));
-    s.push_str("## The paper's claims\n\n");
+    s.push_str(&format!(
+        "## The paper's claims\n\nJudged on the {} preset's reproduction.\n\n",
+        judged.config.preset.name()
+    ));
     s.push_str(&claims_table(&claims));
     s.push_str(
         "\nThe verdicts are computed from the tables below (`report::publish::claims`): a \
@@ -726,32 +749,40 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
     for (file, caption) in &inp.figures {
         s.push_str(&format!("![{caption}](figures/{file})\n\n*{caption}.*\n\n"));
     }
-    s.push_str(&format!(
-        "## Paper preset\n\nNeuroHJR trained with the paper's settings; the grid HJR replans \
-         with the {} solver; NeuroHJR-T trained with the `reach` preset. {} runs per scenario \
-         and method, sensor range {} m, NeuroHJR switching `{}` (Table III: both rules).\n\n",
-        p.hjr_method.name(),
-        p.runs,
-        p.sensor_radius,
-        p.switch.name()
-    ));
-    s.push_str(&tables_md(
-        inp.paper,
-        &[
-            "table1",
-            "table2",
-            "table3",
-            "safety",
-            "accuracy",
-            "reach_accuracy",
-            "verification",
-            "training",
-        ],
-    ));
+    if let Some(paper) = inp.paper {
+        let p = &paper.config;
+        s.push_str(&format!(
+            "## Paper preset\n\nNeuroHJR trained with the paper's settings; the grid HJR replans \
+             with the {} solver; NeuroHJR-T trained with the `reach` preset. {} runs per scenario \
+             and method, sensor range {} m, NeuroHJR switching `{}` (Table III: both rules).\n\n",
+            p.hjr_method.name(),
+            p.runs,
+            p.sensor_radius,
+            p.switch.name()
+        ));
+        s.push_str(&tables_md(
+            paper,
+            &[
+                "table1",
+                "table2",
+                "table3",
+                "safety",
+                "accuracy",
+                "reach_accuracy",
+                "verification",
+                "training",
+            ],
+        ));
+    }
     s.push_str(&format!(
         "## Interactive preset\n\nThe app's default training (minutes natively, the browser's \
-         budget); everything else as above. {} runs per scenario and method.\n\n",
-        i.runs
+         budget); the grid HJR replans with the {} solver; NeuroHJR-T trained with the `reach` \
+         preset. {} runs per scenario and method, sensor range {} m, NeuroHJR switching `{}` \
+         (Table III: both rules).\n\n",
+        i.hjr_method.name(),
+        i.runs,
+        i.sensor_radius,
+        i.switch.name()
     ));
     s.push_str(&tables_md(
         inp.interactive,

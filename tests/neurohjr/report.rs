@@ -790,7 +790,7 @@ fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
         cores: 2,
     };
     let page = results_page(&ResultsInput {
-        paper: &r,
+        paper: Some(&r),
         interactive: &r,
         scaling: &scaling,
         machine: &machine,
@@ -806,6 +806,23 @@ fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
     assert!(page.contains("| 2 min 5 s |") && page.contains("| – |"));
     assert!(page.contains("| claim | paper | ours | verdict |"));
     assert!(page.contains("Monte Carlo against the number of obstacles"));
+    assert!(page.contains("## Paper preset") && !page.contains("without the paper preset"));
+    // Without the paper preset's reproduction the page says so and judges the claims on the
+    // interactive one.
+    let partial = results_page(&ResultsInput {
+        paper: None,
+        interactive: &r,
+        scaling: &scaling,
+        machine: &machine,
+        wall_s: [None, Some(125.0), Some(60.0)],
+        figures: vec![],
+    })
+    .unwrap();
+    assert!(!partial.contains("## Paper preset"), "{partial}");
+    assert!(partial.contains("without the paper preset's reproduction"));
+    assert!(partial.contains("Judged on the interactive preset's reproduction"));
+    assert!(partial.contains("| claim | paper | ours | verdict |"));
+    assert!(!partial.contains("--unseen 0`"));
     // Every table row of the page has as many cells as its header (escaped bars aside).
     let mut width = None;
     for line in page.lines() {
@@ -845,7 +862,7 @@ fn the_readme_block_holds_the_claims_and_the_unseen_worlds_at_a_glance() {
     };
     let r = reproduce(&cfg, &untrained_model, &mut |_, _| {}).unwrap();
     let scaling = Scaling::parse(&scaling_csv([10, 10, 10])).unwrap();
-    let block = readme_block(&r, &r, &scaling).unwrap();
+    let block = readme_block(Some(&r), &r, &scaling).unwrap();
     assert!(block.contains("(1 Monte Carlo runs per scenario and method, the interactive preset"));
     assert!(block.contains("| claim | paper | ours | verdict |"));
     // One row per method at ρ 5 m: the grid HJR, NeuroHJR by both rules, NeuroHJR-T alone, each
@@ -869,7 +886,7 @@ fn the_readme_block_holds_the_claims_and_the_unseen_worlds_at_a_glance() {
     // Without the benchmark the block is the claims alone.
     let quiet = reproduce(&bookkeeping_config(), &untrained_model, &mut |_, _| {}).unwrap();
     assert!(
-        !readme_block(&quiet, &quiet, &scaling)
+        !readme_block(None, &quiet, &scaling)
             .unwrap()
             .contains("All three methods")
     );

@@ -660,13 +660,17 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     let _ = std::fs::remove_file(figures_dir.join("scaling.csv"));
     // The tables' CSVs, written from the reports by this build (the same as the pages).
     let _ = std::fs::remove_dir_all(data_dir.join("paper"));
-    let reports = [("paper", paper.as_ref()), ("interactive", Some(&interactive))];
+    let reports = [
+        ("paper", paper.as_ref()),
+        ("interactive", Some(&interactive)),
+    ];
     for (key, report) in reports.into_iter().filter_map(|(k, r)| r.map(|r| (k, r))) {
         let d = data_dir.join(key);
         std::fs::create_dir_all(&d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
         for t in neurohjr::report::tables(report) {
             let p = d.join(format!("{}.csv", t.name));
-            std::fs::write(&p, t.csv()).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+            std::fs::write(&p, t.csv())
+                .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
         }
     }
     copy(a.bench.clone(), data_dir.join("bench.jsonl"))?;
@@ -691,7 +695,8 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
         a.docs.join("performance.md"),
         &publish::performance_page(&lines, &machine, "solve_sweep_181"),
     )?;
-    let block = publish::readme_block(paper.as_ref(), &interactive, &scaling).map_err(|e| e.to_string())?;
+    let block =
+        publish::readme_block(paper.as_ref(), &interactive, &scaling).map_err(|e| e.to_string())?;
     let readme = read_text(&a.readme, "README")?;
     let readme = publish::replace_block(&readme, "results", &block)
         .map_err(|e| format!("{}: {e}", a.readme.display()))?;

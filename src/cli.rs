@@ -680,7 +680,7 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
         scaling: &scaling,
         machine: &machine,
         wall_s: [
-            a.paper.as_ref().and_then(|d| wall(d)),
+            a.paper.as_ref().and_then(&wall),
             wall(&a.interactive),
             wall(&a.scaling),
         ],

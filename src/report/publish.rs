@@ -693,8 +693,9 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
          generator in src/report/publish.rs, not this file. -->\n\n",
     );
     s.push_str(&format!(
-        "Every figure on this page comes from one run of `bash scripts/results.sh` on {}. The \
+        "Every figure on this page comes from one run of `{}bash scripts/results.sh` on {}. The \
          paper's own figures are quoted as it prints them, in columns marked *paper*.\n\n",
+        if inp.paper.is_some() { "" } else { "PAPER=0 " },
         inp.machine.describe()
     ));
     s.push_str("| command | what | wall time |\n|---|---|---|\n");
@@ -728,13 +729,20 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
         );
     }
     s.push_str(&format!(
-        "Both reproductions charge the grid HJR's replans and NeuroHJR's network evaluations \
+        "{} charge{} the grid HJR's replans and NeuroHJR's network evaluations \
          as hold time with the modelled latency ({:.2e} s per grid node update, {:.2e} s per \
          network evaluation, the built-in calibration), so the tables are the same on any \
          machine except the wall-time column \"mean compute s\". Statistics cover the runs that \
          reached the goal; the \"reached\" cells say how many did and how the others ended \
          (`docs/method.md`, \"How a run ends\").\n\n",
-        judged.config.calibration.grid_s_per_unit, judged.config.calibration.nn_s_per_eval
+        if inp.paper.is_some() {
+            "Both reproductions"
+        } else {
+            "The reproduction"
+        },
+        if inp.paper.is_some() { "" } else { "s" },
+        judged.config.calibration.grid_s_per_unit,
+        judged.config.calibration.nn_s_per_eval
     ));
     s.push_str(&format!(
         "## The paper's claims\n\nJudged on the {} preset's reproduction.\n\n",

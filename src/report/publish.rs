@@ -243,34 +243,32 @@ pub fn claims(paper: &Report, scaling: &Scaling) -> Result<Vec<Claim>, PublishEr
         ),
         verdict,
     });
-    // 2. Travel time.
-    let (t, covered) = mean_reduction(paper, |r| r.metrics.time_s);
-    out.push(Claim {
-        claim: "Shorter travel time than the grid HJR".into(),
-        paper: format!(
-            "{} % shorter on average ({} %)",
-            PAPER_TIME_REDUCTION.1,
-            PAPER_TIME_REDUCTION.0.map(|p| p.to_string()).join(" / ")
-        ),
-        ours: t.map_or("–".into(), |p| {
-            format!("{} on average ({})", shorter(p), covered.join(", "))
-        }),
-        verdict: reduction_verdict(t, PAPER_TIME_REDUCTION.1),
-    });
-    // 3. Path length.
-    let (l, covered) = mean_reduction(paper, |r| r.metrics.path_length_m);
-    out.push(Claim {
-        claim: "Shorter paths than the grid HJR".into(),
-        paper: format!(
-            "{} % shorter on average ({} %)",
-            PAPER_LENGTH_EFFICIENCY.1,
-            PAPER_LENGTH_EFFICIENCY.0.map(|p| p.to_string()).join(" / ")
-        ),
-        ours: l.map_or("–".into(), |p| {
-            format!("{} on average ({})", shorter(p), covered.join(", "))
-        }),
-        verdict: reduction_verdict(l, PAPER_LENGTH_EFFICIENCY.1),
-    });
+    // 2.-3. Travel time and path length: the mean reduction against the paper's.
+    let reduction_claim = |claim: &str, printed: &([f64; 3], f64), metric: fn(&RunRow) -> f64| {
+        let (ours, covered) = mean_reduction(paper, metric);
+        Claim {
+            claim: claim.into(),
+            paper: format!(
+                "{} % shorter on average ({} %)",
+                printed.1,
+                printed.0.map(|p| p.to_string()).join(" / ")
+            ),
+            ours: ours.map_or("–".into(), |p| {
+                format!("{} on average ({})", shorter(p), covered.join(", "))
+            }),
+            verdict: reduction_verdict(ours, printed.1),
+        }
+    };
+    out.push(reduction_claim(
+        "Shorter travel time than the grid HJR",
+        &PAPER_TIME_REDUCTION,
+        |r| r.metrics.time_s,
+    ));
+    out.push(reduction_claim(
+        "Shorter paths than the grid HJR",
+        &PAPER_LENGTH_EFFICIENCY,
+        |r| r.metrics.path_length_m,
+    ));
     // 4. Sensor radius, on the ablation scenario, both switching rules.
     let abl = paper.config.ablation_scenario.as_str();
     let times = |rule| {

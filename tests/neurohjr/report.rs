@@ -773,18 +773,22 @@ fn the_claims_follow_the_runs_and_the_scaling_study() {
     assert!(table.starts_with("| claim | paper | ours | verdict |"));
 }
 
-#[test]
-fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
-    use neurohjr::report::publish::{
-        Machine, ResultsInput, Scaling, performance_page, results_page,
-    };
+/// A bookkeeping reproduction with one unseen world, and a full scaling study.
+fn report_with_unseen() -> (neurohjr::report::Report, neurohjr::report::publish::Scaling) {
     let cfg = ReproduceConfig {
         accuracy_nodes: 31,
         unseen: 1,
         ..bookkeeping_config()
     };
     let r = reproduce(&cfg, &untrained_model, &mut |_, _| {}).unwrap();
-    let scaling = Scaling::parse(&scaling_csv([10, 10, 10])).unwrap();
+    let scaling = neurohjr::report::publish::Scaling::parse(&scaling_csv([10, 10, 10])).unwrap();
+    (r, scaling)
+}
+
+#[test]
+fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
+    use neurohjr::report::publish::{Machine, ResultsInput, performance_page, results_page};
+    let (r, scaling) = report_with_unseen();
     let machine = Machine {
         cpu: "Test CPU".into(),
         cores: 2,
@@ -858,14 +862,8 @@ fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
 
 #[test]
 fn the_readme_block_holds_the_claims_and_the_unseen_worlds_at_a_glance() {
-    use neurohjr::report::publish::{Scaling, methods_table, readme_block, replace_block};
-    let cfg = ReproduceConfig {
-        accuracy_nodes: 31,
-        unseen: 1,
-        ..bookkeeping_config()
-    };
-    let r = reproduce(&cfg, &untrained_model, &mut |_, _| {}).unwrap();
-    let scaling = Scaling::parse(&scaling_csv([10, 10, 10])).unwrap();
+    use neurohjr::report::publish::{methods_table, readme_block, replace_block};
+    let (r, scaling) = report_with_unseen();
     let block = readme_block(Some(&r), &r, &scaling).unwrap();
     assert!(block.contains("(1 Monte Carlo runs per scenario and method, the interactive preset"));
     assert!(block.contains("| claim | paper | ours | verdict |"));

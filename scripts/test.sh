@@ -71,8 +71,10 @@ if [[ $core -eq 0 ]]; then
   cargo clippy --release --target wasm32-unknown-unknown -- -D warnings
 fi
 
-begin "cargo doc --no-deps (warnings are errors)"
-RUSTDOCFLAGS="-D warnings" cargo doc --no-deps
+# In the release profile too: the dependencies' metadata is the one clippy checked, so only
+# the crate is documented.
+begin "cargo doc --release --no-deps (warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps
 
 if [[ $long -eq 1 ]]; then
   begin "cargo test --release -- --include-ignored"

@@ -492,8 +492,8 @@ const EXIT_IO: i32 = 1;
 #[derive(clap::Args, Debug)]
 struct PublishArgs {
     /// Output folder of the paper preset's `reproduce`; without it the claims are judged on
-    /// the interactive preset, the pages say so, and the paper preset's figures and tables
-    /// are left out.
+    /// the interactive preset, the pages say so, the paper preset's tables are left out and
+    /// its figures come from the interactive run.
     #[arg(long)]
     paper: Option<PathBuf>,
     /// Output folder of the interactive preset's `reproduce`.
@@ -620,27 +620,34 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     for d in [&figures_dir, &data_dir] {
         std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
     }
-    let mut seen: Vec<(Vec<u8>, &str)> = Vec::new();
+    let mut seen: Vec<(Vec<u8>, String)> = Vec::new();
     let mut figures = Vec::new();
     for (key, file, name, caption) in FIGURES {
-        let dir = match key {
-            "paper" => match &a.paper {
-                Some(d) => d,
-                None => continue,
-            },
-            "interactive" => &a.interactive,
-            _ => &a.scaling,
+        // Without the paper preset, its figures come from the interactive run, named and
+        // captioned as that run's (once each: the interactive entries repeat some of them).
+        let (dir, name, caption) = match (key, &a.paper) {
+            ("paper", Some(d)) => (d, name.to_string(), caption.to_string()),
+            ("paper", None) => (
+                &a.interactive,
+                name.replacen("paper-", "interactive-", 1),
+                caption.replacen("Paper preset", "Interactive preset", 1),
+            ),
+            ("interactive", _) => (&a.interactive, name.to_string(), caption.to_string()),
+            _ => (&a.scaling, name.to_string(), caption.to_string()),
         };
+        if figures.iter().any(|(n, _): &(String, String)| *n == name) {
+            continue;
+        }
         let src = dir.join(file);
         let bytes =
             std::fs::read(&src).map_err(|e| format!("cannot read {}: {e}", src.display()))?;
         if let Some((_, other)) = seen.iter().find(|(b, _)| *b == bytes) {
             return Err(format!("{} is the same image as {other}", src.display()));
         }
-        let dst = figures_dir.join(name);
+        let dst = figures_dir.join(&name);
         std::fs::write(&dst, &bytes).map_err(|e| format!("cannot write {}: {e}", dst.display()))?;
-        seen.push((bytes, name));
-        figures.push((name.to_string(), caption.to_string()));
+        seen.push((bytes, name.clone()));
+        figures.push((name, caption));
     }
     // Figures of the folder that no longer belong to the page go.
     if let Ok(entries) = std::fs::read_dir(&figures_dir) {

@@ -679,6 +679,23 @@ fn fmt_sig(v: f64) -> String {
     format!("{v:.digits$}")
 }
 
+/// A preset's section of the results page: its heading, how its methods ran, then `names`'
+/// tables.
+fn preset_section(r: &Report, heading: &str, training: &str, names: &[&str]) -> String {
+    let c = &r.config;
+    let mut s = format!(
+        "## {heading}\n\n{training}; the grid HJR replans with the {} solver; NeuroHJR-T \
+         trained with the `reach` preset. {} runs per scenario and method, sensor range {} m, \
+         NeuroHJR switching `{}` (Table III: both rules).\n\n",
+        c.hjr_method.name(),
+        c.runs,
+        c.sensor_radius,
+        c.switch.name()
+    );
+    s.push_str(&tables_md(r, names));
+    s
+}
+
 /// The results page: how it was made, the claim table, the figures, then every table of
 /// both reproductions and the scaling study.
 pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
@@ -755,52 +772,30 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
     for (file, caption) in &inp.figures {
         s.push_str(&format!("![{caption}](figures/{file})\n\n*{caption}.*\n\n"));
     }
+    const TABLES: [&str; 7] = [
+        "table1",
+        "table2",
+        "table3",
+        "safety",
+        "accuracy",
+        "reach_accuracy",
+        "verification",
+    ];
     if let Some(paper) = inp.paper {
-        let p = &paper.config;
-        s.push_str(&format!(
-            "## Paper preset\n\nNeuroHJR trained with the paper's settings; the grid HJR replans \
-             with the {} solver; NeuroHJR-T trained with the `reach` preset. {} runs per scenario \
-             and method, sensor range {} m, NeuroHJR switching `{}` (Table III: both rules).\n\n",
-            p.hjr_method.name(),
-            p.runs,
-            p.sensor_radius,
-            p.switch.name()
-        ));
-        s.push_str(&tables_md(
+        let mut names = TABLES.to_vec();
+        names.push("training");
+        s.push_str(&preset_section(
             paper,
-            &[
-                "table1",
-                "table2",
-                "table3",
-                "safety",
-                "accuracy",
-                "reach_accuracy",
-                "verification",
-                "training",
-            ],
+            "Paper preset",
+            "NeuroHJR trained with the paper's settings",
+            &names,
         ));
     }
-    s.push_str(&format!(
-        "## Interactive preset\n\nThe app's default training (minutes natively, the browser's \
-         budget); the grid HJR replans with the {} solver; NeuroHJR-T trained with the `reach` \
-         preset. {} runs per scenario and method, sensor range {} m, NeuroHJR switching `{}` \
-         (Table III: both rules).\n\n",
-        i.hjr_method.name(),
-        i.runs,
-        i.sensor_radius,
-        i.switch.name()
-    ));
-    s.push_str(&tables_md(
+    s.push_str(&preset_section(
         inp.interactive,
-        &[
-            "table1",
-            "table2",
-            "table3",
-            "safety",
-            "accuracy",
-            "reach_accuracy",
-            "verification",
-        ],
+        "Interactive preset",
+        "The app's default training (minutes natively, the browser's budget)",
+        &TABLES,
     ));
     s.push_str(
         "## Unseen worlds\n\nEach method once from the start of seeded random worlds that no \

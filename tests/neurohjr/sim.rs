@@ -473,6 +473,14 @@ impl<F: FnMut(neurohjr::scenario::Point) -> neurohjr::scenario::Point> Controlle
     }
 }
 
+/// The time of a run's first "sensed" event.
+fn first_sensed(rec: &neurohjr::sim::RunRecord) -> Option<f64> {
+    rec.events.iter().find_map(|e| match e {
+        RunEvent::Sensed { t, .. } => Some(*t),
+        _ => None,
+    })
+}
+
 #[test]
 fn a_run_that_goes_round_a_loop_ends_early_as_looping() {
     // Round a circle of radius 4 m about (20, 20) at 1 m/s: a lap is 25 s, so the run comes
@@ -502,14 +510,7 @@ fn a_run_that_goes_round_a_loop_ends_early_as_looping() {
         ..RolloutConfig::default()
     };
     let rec = rollout(&t, [24.0, 20.0], None, &mut ctrl, &rc);
-    let sensed_at = rec
-        .events
-        .iter()
-        .find_map(|e| match e {
-            RunEvent::Sensed { t, .. } => Some(*t),
-            _ => None,
-        })
-        .expect("the disc is sensed on the lap");
+    let sensed_at = first_sensed(&rec).expect("the disc is sensed on the lap");
     assert_eq!(rec.metrics.reason, Some(Reason::Looping));
     assert!(rec.metrics.time_s > sensed_at + 20.0, "{:?}", rec.metrics);
 }
@@ -574,14 +575,7 @@ fn a_vehicle_that_wanders_without_coming_closer_ends_early_as_no_progress() {
         ..Scenario::default()
     };
     let rec = rollout(&t, start, None, &mut ctrl, &RolloutConfig::default());
-    let sensed_at = rec
-        .events
-        .iter()
-        .find_map(|e| match e {
-            RunEvent::Sensed { t, .. } => Some(*t),
-            _ => None,
-        })
-        .expect("the disc is sensed on the way round");
+    let sensed_at = first_sensed(&rec).expect("the disc is sensed on the way round");
     assert_eq!(
         rec.metrics.reason,
         Some(Reason::NoProgress),

@@ -555,18 +555,22 @@ fn a_vehicle_that_wanders_without_coming_closer_ends_early_as_no_progress() {
         [-r[1] / n, r[0] / n]
     });
     let start = [g[0] - 30.0, g[1]];
+    // The run ends as "no progress" one progress window after `t0`.
+    let ends_a_window_after = |rec: &neurohjr::sim::RunRecord, t0: f64| {
+        assert_eq!(
+            rec.metrics.reason,
+            Some(Reason::NoProgress),
+            "{:?}",
+            rec.metrics
+        );
+        assert!(
+            (rec.metrics.time_s - t0 - PROGRESS_S).abs() < 0.15,
+            "from {t0}: {:?}",
+            rec.metrics
+        );
+    };
     let rec = rollout(&s, start, None, &mut ctrl, &RolloutConfig::default());
-    assert_eq!(
-        rec.metrics.reason,
-        Some(Reason::NoProgress),
-        "{:?}",
-        rec.metrics
-    );
-    assert!(
-        (rec.metrics.time_s - PROGRESS_S).abs() < 0.15,
-        "{:?}",
-        rec.metrics
-    );
+    ends_a_window_after(&rec, 0.0);
     // Each newly sensed obstacle restarts the window: one disc on the circle, sensed partway
     // round, ends the run a whole window after its sensing.
     let at = [g[0] - 30.0 * (0.5f64).cos(), g[1] - 30.0 * (0.5f64).sin()];
@@ -576,15 +580,5 @@ fn a_vehicle_that_wanders_without_coming_closer_ends_early_as_no_progress() {
     };
     let rec = rollout(&t, start, None, &mut ctrl, &RolloutConfig::default());
     let sensed_at = first_sensed(&rec).expect("the disc is sensed on the way round");
-    assert_eq!(
-        rec.metrics.reason,
-        Some(Reason::NoProgress),
-        "{:?}",
-        rec.metrics
-    );
-    assert!(
-        (rec.metrics.time_s - sensed_at - PROGRESS_S).abs() < 0.15,
-        "sensed at {sensed_at}: {:?}",
-        rec.metrics
-    );
+    ends_a_window_after(&rec, sensed_at);
 }

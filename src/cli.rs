@@ -667,11 +667,11 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     let _ = std::fs::remove_file(figures_dir.join("scaling.csv"));
     // The tables' CSVs, written from the reports by this build (the same as the pages).
     let _ = std::fs::remove_dir_all(data_dir.join("paper"));
-    let reports = [
+    for (key, report) in [
         ("paper", paper.as_ref()),
         ("interactive", Some(&interactive)),
-    ];
-    for (key, report) in reports.into_iter().filter_map(|(k, r)| r.map(|r| (k, r))) {
+    ] {
+        let Some(report) = report else { continue };
         let d = data_dir.join(key);
         std::fs::create_dir_all(&d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
         for t in neurohjr::report::tables(report) {

@@ -58,7 +58,7 @@ fn kind_color(c: ControllerKind) -> egui::Color32 {
 pub enum StateSource {
     /// A link's `#s=…`.
     Url,
-    /// The last session's storage.
+    /// The storage the app wrote when it last closed.
     Storage,
     /// Neither: the default scenario.
     Default,
@@ -199,7 +199,7 @@ fn train_config(st: &SharedState) -> TrainConfig {
 
 impl NeuroHjrApp {
     /// The app from eframe's creation context: state from the URL when it carries one, else
-    /// from the last session's storage, else the default scenario; its worker a thread natively
+    /// from the storage it wrote when it last closed, else the default scenario; its worker a thread natively
     /// and a Web Worker in the browser.
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
         install_fonts(&cc.egui_ctx);

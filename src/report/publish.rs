@@ -744,18 +744,17 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
         );
     }
     s.push_str(&format!(
-        "{} charge{} the grid HJR's replans and NeuroHJR's network evaluations \
+        "{} the grid HJR's replans and NeuroHJR's network evaluations \
          as hold time with the modelled latency ({:.2e} s per grid node update, {:.2e} s per \
          network evaluation, the built-in calibration), so the tables are the same on any \
          machine except the wall-time column \"mean compute s\". Statistics cover the runs that \
          reached the goal; the \"reached\" cells say how many did and how the others ended \
          (`docs/method.md`, \"How a run ends\").\n\n",
         if inp.paper.is_some() {
-            "Both reproductions"
+            "Both reproductions charge"
         } else {
-            "The reproduction"
+            "The reproduction charges"
         },
-        if inp.paper.is_some() { "" } else { "s" },
         judged.config.calibration.grid_s_per_unit,
         judged.config.calibration.nn_s_per_eval
     ));

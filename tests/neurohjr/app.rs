@@ -2,7 +2,7 @@
 
 use neurohjr::app::{BackendKind, NARROW_WIDTH, NeuroHjrApp, Side};
 use neurohjr::share::SharedState;
-use neurohjr::sim::{ControllerKind, RunEvent};
+use neurohjr::sim::ControllerKind;
 
 #[test]
 fn a_link_sets_the_world_and_a_bad_link_falls_back_to_the_default() {
@@ -289,14 +289,9 @@ fn an_edit_retrains_from_the_weights_and_the_route_follows() {
 fn the_sensor_range_reruns_the_routes() {
     let mut h = Harness::new(two_obstacles());
     let first_sensed = |a: &NeuroHjrApp| {
-        a.runs().iter().find_map(|(k, r)| {
-            (*k == ControllerKind::Hjr).then(|| {
-                r.events.iter().find_map(|e| match e {
-                    RunEvent::Sensed { t, .. } => Some(*t),
-                    _ => None,
-                })
-            })
-        })
+        a.runs()
+            .iter()
+            .find_map(|(k, r)| (*k == ControllerKind::Hjr).then(|| crate::sim::first_sensed(r)))
     };
     h.app.set_sensor_range(3.0);
     assert!(frames_until(&mut h, 500, |a| first_sensed(a)

@@ -474,7 +474,7 @@ impl<F: FnMut(neurohjr::scenario::Point) -> neurohjr::scenario::Point> Controlle
 }
 
 /// The time of a run's first "sensed" event.
-fn first_sensed(rec: &neurohjr::sim::RunRecord) -> Option<f64> {
+pub(crate) fn first_sensed(rec: &neurohjr::sim::RunRecord) -> Option<f64> {
     rec.events.iter().find_map(|e| match e {
         RunEvent::Sensed { t, .. } => Some(*t),
         _ => None,

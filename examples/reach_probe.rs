@@ -4,7 +4,7 @@
 //! The world is a built-in (`scenario-1` …) or a hard world (`wall`, `u-trap`, `dense-30`,
 //! `goal-cluster`) or `random-<seed>` (10 discs in the built-ins' corridor) or `crowded-<seed>-<n>`
 //! (the scaling study's n discs anywhere) or a scenario file `NAME.json`. Environment overrides for experiments: `EPOCHS`, `LR`, `LREND` (0: constant),
-//! `REFRESH`, `CHAIN`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `SEED`, `LOOK` (lookahead s), `DIP` (dip
+//! `REFRESH`, `CHAIN`, `FLOOR`, `MARGIN`, `GAIN`, `BATCH`, `NC`, `NB`, `HIDDEN`, `SEED`, `LOOK` (lookahead s), `DIP` (dip
 //! tolerance s); `START=x,y` moves the start; `SAVE=FILE` writes the weights, `LOAD=FILE` skips training; `MAP=1` prints the
 //! mean signed error T_nn − T_sweep over 5 m blocks (top row: the top of the world); `STALL=1`
 //! prints the route from the start (every 2 s) and T_nn / T_sweep on a 0.5 m lattice round
@@ -93,6 +93,9 @@ fn main() -> Result<(), String> {
     }
     if let Some(v) = env("NB") {
         cfg.sampling.n_boundary = v as usize;
+    }
+    if let Some(v) = env("HIDDEN") {
+        cfg.model.hidden = v as usize;
     }
     let clock = Instant::now();
     let w = match std::env::var("LOAD") {

@@ -556,26 +556,6 @@ pub const METHODS: [McMethod; 5] = [
     McMethod::NeuroHjrTAlone,
 ];
 
-/// Runs `runs` perturbed runs of each of `methods` (of the [`METHODS`]) on `s` with sensor
-/// radius `rho`, NeuroHJR switching by `switch`.
-#[allow(clippy::too_many_arguments)]
-fn monte_carlo(
-    name: &str,
-    s: &Scenario,
-    w: &PinnWeights,
-    wt: Option<&PinnWeights>,
-    cfg: &ReproduceConfig,
-    rho: f64,
-    switch: SwitchRule,
-    methods: &[McMethod],
-) -> Vec<RunRow> {
-    let idx: Vec<usize> = (0..cfg.runs).collect();
-    let rows = crate::par::map(&idx, |&k| {
-        monte_carlo_run(name, s, Some(w), wt, cfg, rho, switch, methods, k)
-    });
-    rows.into_iter().flatten().collect()
-}
-
 /// Run `k` of the Monte Carlo on world `name`: the start and sensed obstacles perturbed as
 /// [`perturbation`] with the name's salt, then each of `methods` from there (the paper's
 /// network's only when `w` is given, NeuroHJR-T's only when `wt` is). [`reproduce`] and the app's Monte Carlo panel both run this, so the
@@ -863,53 +843,86 @@ pub fn reproduce(
     // The random worlds are in Table III only.
     let extra = weights.split_off(builtins);
     let measured_here = LatencyCalibration::measure(&weights[0].2);
-    let mut runs = Vec::new();
+    // Every Monte Carlo run is one job of one list, mapped over the cores in one go (the rows
+    // keep the list's order): Tables I and II's runs on each built-in, then Table III on every
+    // world — both methods at the other radii with the configured rule, NeuroHJR with the
+    // other rule at every radius (the grid HJR has no switching rule), NeuroHJR-T alone at the
+    // other radii.
+    struct Job<'a> {
+        name: &'a str,
+        s: &'a Scenario,
+        w: &'a PinnWeights,
+        wt: Option<&'a PinnWeights>,
+        rho: f64,
+        switch: SwitchRule,
+        methods: &'a [McMethod],
+    }
+    let mut jobs: Vec<Job<'_>> = Vec::new();
     for (i, (name, s, w)) in weights.iter().enumerate() {
-        progress(&format!("Monte Carlo {name}"), 0.3 + 0.1 * i as f64);
-        runs.extend(monte_carlo(
+        jobs.push(Job {
             name,
             s,
             w,
-            reach_weights.get(i),
-            cfg,
-            cfg.sensor_radius,
-            cfg.switch,
-            &METHODS,
-        ));
+            wt: reach_weights.get(i),
+            rho: cfg.sensor_radius,
+            switch: cfg.switch,
+            methods: &METHODS,
+        });
     }
-    // Table III on every built-in: both methods at the other radii with the configured rule,
-    // and NeuroHJR with the other rule at every radius (the grid HJR has no switching rule);
-    // NeuroHJR-T alone at the other radii.
     for (i, (name, s, w)) in weights.iter().chain(&extra).enumerate() {
-        progress(&format!("sensor radius {name}"), 0.6 + 0.02 * i as f64);
         let builtin = i < weights.len();
         for rho in &cfg.ablation_radii {
             if !builtin || (*rho - cfg.sensor_radius).abs() > 1e-12 {
-                runs.extend(monte_carlo(
+                jobs.push(Job {
                     name,
                     s,
                     w,
-                    reach_weights.get(i),
-                    cfg,
-                    *rho,
-                    cfg.switch,
-                    &[McMethod::NeuroHjr, McMethod::Hjr, McMethod::NeuroHjrTAlone],
-                ));
+                    wt: reach_weights.get(i),
+                    rho: *rho,
+                    switch: cfg.switch,
+                    methods: &[McMethod::NeuroHjr, McMethod::Hjr, McMethod::NeuroHjrTAlone],
+                });
             }
             for rule in SwitchRule::ALL.into_iter().filter(|r| *r != cfg.switch) {
-                runs.extend(monte_carlo(
+                jobs.push(Job {
                     name,
                     s,
                     w,
-                    None,
-                    cfg,
-                    *rho,
-                    rule,
-                    &[McMethod::NeuroHjr],
-                ));
+                    wt: None,
+                    rho: *rho,
+                    switch: rule,
+                    methods: &[McMethod::NeuroHjr],
+                });
             }
         }
     }
+    progress(
+        &format!(
+            "Monte Carlo and sensor radius: {} runs",
+            jobs.len() * cfg.runs
+        ),
+        0.3,
+    );
+    let runs_of: Vec<(usize, usize)> = (0..jobs.len())
+        .flat_map(|j| (0..cfg.runs).map(move |k| (j, k)))
+        .collect();
+    let runs: Vec<RunRow> = crate::par::map(&runs_of, |&(j, k)| {
+        let job = &jobs[j];
+        monte_carlo_run(
+            job.name,
+            job.s,
+            Some(job.w),
+            job.wt,
+            cfg,
+            job.rho,
+            job.switch,
+            job.methods,
+            k,
+        )
+    })
+    .into_iter()
+    .flatten()
+    .collect();
     let mut accuracy_rows = Vec::new();
     let mut verification = Vec::new();
     for (i, (name, s, w)) in weights.iter().enumerate() {

@@ -235,31 +235,38 @@ fn sampling_follows_its_distribution() {
 }
 
 #[test]
-fn interactive_policy_reaches_the_three_builtins() {
-    // The criterion: the interactive preset's policy reaches the goal on the three
-    // built-in scenarios with no collision, here also with no unsafe-disc violation, both with
-    // the one-step safety check (the default) and with the network alone (measured 41.2 / 65.7 /
-    // 46.2 s, clearance 0.24 / 0.10 / 0.25 m, the check never firing on these runs).
+fn interactive_policy_reaches_scenario_1() {
+    interactive_policy_reaches("scenario-1");
+}
+
+#[test]
+fn interactive_policy_reaches_scenario_2() {
+    interactive_policy_reaches("scenario-2");
+}
+
+#[test]
+fn interactive_policy_reaches_scenario_3() {
+    interactive_policy_reaches("scenario-3");
+}
+
+/// The interactive preset's policy, trained on the built-in `name`, reaches the goal with no
+/// collision and no unsafe-disc violation, both with the one-step safety check (the default)
+/// and with the network alone (measured 41.2 / 65.7 / 46.2 s on scenario-1 / 2 / 3, clearance
+/// 0.24 / 0.10 / 0.25 m, the check never firing on these runs). One test per built-in, so the
+/// harness runs them side by side.
+fn interactive_policy_reaches(name: &str) {
     use neurohjr::sim::{Mode, RolloutConfig, rollout};
-    let results: Vec<_> = ["scenario-1", "scenario-2", "scenario-3"]
-        .into_par_iter()
-        .map(|name| {
-            let s = Scenario::builtin(name).unwrap();
-            let mut t = Trainer::new(&s, TrainConfig::preset(Preset::Interactive), None).unwrap();
-            t.step(1500);
-            let w = t.weights().unwrap();
-            [true, false].map(|safety_check| {
-                let settings = NeuroHjrSettings {
-                    safety_check,
-                    ..NeuroHjrSettings::default()
-                };
-                let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
-                let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
-                (name, safety_check, rec)
-            })
-        })
-        .collect();
-    for (name, safety_check, rec) in results.into_iter().flatten() {
+    let s = Scenario::builtin(name).unwrap();
+    let mut t = Trainer::new(&s, TrainConfig::preset(Preset::Interactive), None).unwrap();
+    t.step(1500);
+    let w = t.weights().unwrap();
+    for safety_check in [true, false] {
+        let settings = NeuroHjrSettings {
+            safety_check,
+            ..NeuroHjrSettings::default()
+        };
+        let mut c = NeuroHjrController::new(w.clone(), settings, Default::default());
+        let rec = rollout(&s, s.start, None, &mut c, &RolloutConfig::default());
         let m = &rec.metrics;
         println!("{name} safety_check {safety_check}: {m:?}");
         assert!(
@@ -571,13 +578,20 @@ fn reach_settings_are_validated() {
 }
 
 #[test]
-fn reach_network_alone_meets_the_criteria_on_an_edited_builtin() {
-    // The default run's share of the criteria below: scenario-1 trained with the `reach`
-    // preset, then edited (an obstacle onto its route) and retrained as the app does after a
-    // drag; both held to the same bounds. The preset's 15 000 steps are the fewest that meet
-    // them: in 6 000 the edited world's route stalls after 27.6 s. The seven worlds run with
-    // `--ignored`.
-    reach_criteria(&["scenario-1"], None);
+fn reach_network_alone_meets_the_criteria_on_a_builtin() {
+    // The default run's share of the criteria below, on the smallest network and step count
+    // that meet them: scenario-1 trained with the `reach` preset at hidden width 64 for 6 000
+    // steps (the preset: width 128, 15 000 steps). The edited world's retrain needs the
+    // preset's converged network (from 6 000 steps, at width 64 or 128, its route stalls after
+    // 27.4 s), so it runs, with the preset's network on six more worlds, with `--ignored`.
+    reach_criteria(
+        &["scenario-1"],
+        |cfg| {
+            cfg.model.hidden = 64;
+            cfg.epochs = 6_000;
+        },
+        false,
+    );
 }
 
 #[test]
@@ -593,7 +607,8 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
             "dense-30",
             "goal-cluster",
         ],
-        None,
+        |_| {},
+        true,
     );
 }
 
@@ -603,10 +618,11 @@ fn reach_network_alone_meets_the_criteria_on_the_builtins_and_the_hard_worlds() 
 /// no unsafe-disc violation within 1.10 × the sweep solver's T(start) (measured 1.006 to 1.018,
 /// docs/results.md), and its median |T_nn − T_sweep| on nodes 0.5 m clear of the discs is
 /// ≤ 0.5 s (measured 0.05 to 0.32 s). The trainings are seeded and deterministic; the bounds
-/// leave the margins above. Scenario-1, when named, is also edited (an obstacle onto its route)
-/// and retrained as the app does after a drag, and held to the same criteria on the edited world
-/// (measured 1.008 ×, median 0.05 s). `epochs` replaces the preset's step count when given.
-fn reach_criteria(names: &[&str], epochs: Option<usize>) {
+/// leave the margins above. With `edit`, scenario-1, when named, is also edited (an obstacle onto
+/// its route) and retrained as the app does after a drag, and held to the same criteria on the
+/// edited world (measured 1.008 ×, median 0.05 s). `tweak` changes the preset (a smaller
+/// network, fewer steps).
+fn reach_criteria(names: &[&str], tweak: fn(&mut TrainConfig), edit: bool) {
     use neurohjr::report::reach_accuracy;
     use neurohjr::sim::{RolloutConfig, rollout};
     let worlds: Vec<Scenario> = names
@@ -622,16 +638,14 @@ fn reach_criteria(names: &[&str], epochs: Option<usize>) {
         .zip(names)
         .map(|(s, name)| {
             let mut cfg = TrainConfig::preset(Preset::Reach);
-            if let Some(e) = epochs {
-                cfg.epochs = e;
-            }
+            tweak(&mut cfg);
             let mut t = Trainer::new(s, cfg, None).unwrap();
             t.train(1000, &mut |_| true);
             let w = t.weights().unwrap();
             // The app's live retrain on scenario-1: obstacle 1 moved onto the network's own
             // route half-way along it, the same trainer (weights and Adam state) retrained for
             // the reach preset's budget, as the worker does after a drag.
-            let edited = (*name == "scenario-1").then(|| {
+            let edited = (edit && *name == "scenario-1").then(|| {
                 let mut c = ReachController::new(w.clone(), alone(), Default::default());
                 let r = rollout(s, s.start, None, &mut c, &RolloutConfig::default());
                 let mut e = s.clone();
@@ -1017,18 +1031,22 @@ fn a_reach_retrain_samples_the_ground_an_edit_vacated() {
 
 #[test]
 fn the_same_seed_gives_the_same_bytes_with_busy_processes_beside_it() {
-    // Training (both kinds, full-size networks and batches, the fused pass on every core) and
-    // the runs of both controllers on a seeded random world, twice: once on an idle machine and
-    // once with two spinning threads beside it. Weights and runs (all but the measured compute
-    // time) are the same to the byte: nothing depends on timing or thread scheduling.
+    // Training (both kinds, full-size networks and batches, the fused pass on every core, the
+    // targets of NeuroHJR-T refreshed every few steps) and the runs of both controllers on a
+    // seeded random world, twice: once on an idle machine and once with two spinning threads
+    // beside it. Weights and runs (all but the measured compute time) are the same to the byte:
+    // nothing depends on timing or thread scheduling. A quarter of the presets' points keeps
+    // the batches full-size and the refreshes cheap.
     use neurohjr::sim::{RolloutConfig, rollout};
     let s = Scenario::random(41, 10, neurohjr::scenario::Placement::Corridor(7.0)).unwrap();
     let once = || {
         let mut out = String::new();
         for preset in [Preset::Interactive, Preset::Reach] {
             let mut cfg = TrainConfig::preset(preset);
-            cfg.epochs = 120;
+            cfg.epochs = 40;
             cfg.seed = 1;
+            cfg.sampling.n_collocation /= 4;
+            cfg.sampling.n_boundary /= 4;
             let mut t = Trainer::new(&s, cfg, None).unwrap();
             t.train(40, &mut |_| true);
             let w = t.weights().unwrap();

@@ -92,8 +92,15 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-{}", std::process::id()));
     let stdout = smoke_reproduce(&dir, &[]);
     check_quick_tables(&dir, &stdout, SMOKE_RUNS, SMOKE_VERIFY, None);
+}
+
+#[test]
+fn reproduce_takes_cached_networks_and_a_calibration_file() {
     // A second run takes the networks from the cache, and the constants from a calibration file
-    // (the bench's JSON lines, the latency_calibration one among them).
+    // (the bench's JSON lines, the latency_calibration one among them). NeuroHJR-T is left out
+    // of both runs (its cache is the same code path).
+    let dir = std::env::temp_dir().join(format!("neurohjr-reproduce-cache-{}", std::process::id()));
+    smoke_reproduce(&dir, &["--no-reach"]);
     let cal = dir.join("calibration.jsonl");
     std::fs::write(
         &cal,
@@ -102,7 +109,7 @@ fn reproduce_quick_writes_complete_consistent_tables() {
     )
     .unwrap();
     let cal_arg = cal.display().to_string();
-    smoke_reproduce(&dir, &["--calibration", &cal_arg]);
+    smoke_reproduce(&dir, &["--no-reach", "--calibration", &cal_arg]);
     check_cached_run(&dir, &cal);
 }
 
@@ -634,9 +641,20 @@ fn learned_runs_end_within_twice_the_optimum(seeds: &[u64], reach_epochs: Option
     println!("{}", summary.join("\n"));
 }
 
+// One test per random world, so the harness runs them side by side.
 #[test]
-fn learned_routes_reach_or_end_early_within_twice_the_optimum_on_random_worlds() {
-    learned_runs_end_within_twice_the_optimum(&[9101, 9102, 9103], None);
+fn learned_routes_reach_or_end_early_within_twice_the_optimum_on_random_world_9101() {
+    learned_runs_end_within_twice_the_optimum(&[9101], None);
+}
+
+#[test]
+fn learned_routes_reach_or_end_early_within_twice_the_optimum_on_random_world_9102() {
+    learned_runs_end_within_twice_the_optimum(&[9102], None);
+}
+
+#[test]
+fn learned_routes_reach_or_end_early_within_twice_the_optimum_on_random_world_9103() {
+    learned_runs_end_within_twice_the_optimum(&[9103], None);
 }
 
 #[test]

@@ -32,89 +32,16 @@ struct Cli {
 enum Command {
     /// Solve the minimum-time value T on a grid and write it as CSV.
     #[command(allow_negative_numbers = true)]
-    Solve {
-        /// Scenario JSON file.
-        #[arg(long)]
-        scenario: PathBuf,
-        /// Grid method.
-        #[arg(long, default_value = "sweep")]
-        method: Method,
-        /// Nodes along the world's longer side (the shorter side gets as many as keep the cells
-        /// square).
-        #[arg(long, default_value_t = 181)]
-        nodes: usize,
-        /// Output CSV file.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Solve(SolveArgs),
     /// Simulate one run and print its metrics.
     #[command(allow_negative_numbers = true)]
-    Simulate {
-        /// Scenario JSON file.
-        #[arg(long)]
-        scenario: PathBuf,
-        /// Controller: straight | hjr | neurohjr.
-        #[arg(long, default_value = "hjr")]
-        controller: ControllerKind,
-        /// Model file of the `neurohjr` controller (trained with the interactive preset when
-        /// absent).
-        #[arg(long)]
-        model: Option<PathBuf>,
-        /// Sensor range ρ, metres.
-        #[arg(long, default_value_t = 5.0)]
-        sensor_radius: f64,
-        /// Grid method of the `hjr` controller.
-        #[arg(long, default_value = "levelset")]
-        method: Method,
-        /// Print the metrics as one JSON object.
-        #[arg(long)]
-        json: bool,
-        /// Turn off the `neurohjr` controller's one-step safety check (the network alone).
-        #[arg(long)]
-        no_safety_check: bool,
-        /// When the `neurohjr` controller switches to the network: verge (the next straight step
-        /// would enter a sensed unsafe disc) | sense (a sensed unsafe disc blocks the straight
-        /// line to the goal).
-        #[arg(long, default_value = "verge")]
-        switch: SwitchRule,
-        /// When a NeuroHJR-T model (`train --preset reach`) drives its policy: start (the whole
-        /// route) | sensed (only while a sensed unsafe disc blocks the straight line).
-        #[arg(long, default_value = "start")]
-        engage: Engage,
-    },
+    Simulate(SimulateArgs),
     /// Train the NeuroHJR network on a scenario and save the weights (JSON).
     #[command(allow_negative_numbers = true)]
-    Train {
-        /// Scenario JSON file.
-        #[arg(long)]
-        scenario: PathBuf,
-        /// Training preset: interactive | paper | reach (NeuroHJR-T).
-        #[arg(long, default_value = "interactive")]
-        preset: Preset,
-        /// Override the preset's number of epochs (optimiser steps).
-        #[arg(long)]
-        epochs: Option<usize>,
-        /// Seed of the weights, points and batches.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Output model file.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Train(TrainArgs),
     /// Write the network's V (T_nn for a reach model) on the node grid (same layout as `solve`).
     #[command(allow_negative_numbers = true)]
-    Value {
-        /// Model file from `train`.
-        #[arg(long)]
-        model: PathBuf,
-        /// Nodes along the world's longer side (the shorter side gets as many as keep the cells
-        /// square).
-        #[arg(long, default_value_t = 181)]
-        nodes: usize,
-        /// Output CSV file.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Value(ValueArgs),
     /// Reproduce the paper's evaluation: Monte Carlo, Tables I–III, safety, accuracy,
     /// verification. Writes Markdown and CSV into --out and prints the Markdown.
     Reproduce(ReproduceArgs),
@@ -123,47 +50,144 @@ enum Command {
     Publish(PublishArgs),
     /// Write a built-in or random scenario as JSON.
     #[command(allow_negative_numbers = true)]
-    Scenario {
-        /// Built-in name: scenario-1 | scenario-2 | scenario-3, or one of the hard worlds: wall |
-        /// u-trap | dense-30 | goal-cluster.
-        #[arg(long, conflicts_with = "random")]
-        builtin: Option<String>,
-        /// Random scenario (with --seed and --obstacles).
-        #[arg(long)]
-        random: bool,
-        /// Seed of the random scenario.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Number of random obstacles.
-        #[arg(long, default_value_t = 10)]
-        obstacles: usize,
-        /// Output file (stdout when absent).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    Scenario(ScenarioArgs),
     /// Run the benchmarks; one JSON object per line.
     #[command(allow_negative_numbers = true)]
-    Bench {
-        /// Run only the benchmark of this name.
-        #[arg(long)]
-        only: Option<String>,
-        /// JSON lines (the only format; accepted for clarity).
-        #[arg(long)]
-        json: bool,
-        /// The scaling study instead: solve, training and query times against grid size and
-        /// obstacle count, and both methods' Monte Carlo on crowded worlds; needs `--out`.
-        #[arg(long, conflicts_with = "only")]
-        scaling: bool,
-        /// Folder for `scaling.csv` and the plots (created if missing).
-        #[arg(long, requires = "scaling")]
-        out: Option<std::path::PathBuf>,
-        /// Monte Carlo runs per method and world of the scaling study (default 20).
-        #[arg(long, requires = "scaling", value_parser = clap::value_parser!(u64).range(1..=1000))]
-        runs: Option<u64>,
-        /// A seconds-long scaling study (two sizes, two counts, one short-trained world).
-        #[arg(long, requires = "scaling")]
-        quick: bool,
-    },
+    Bench(BenchArgs),
+}
+
+/// The options of `solve`.
+#[derive(clap::Args, Debug)]
+struct SolveArgs {
+    /// Scenario JSON file.
+    #[arg(long)]
+    scenario: PathBuf,
+    /// Grid method.
+    #[arg(long, default_value = "sweep")]
+    method: Method,
+    /// Nodes along the world's longer side (the shorter side gets as many as keep the cells
+    /// square).
+    #[arg(long, default_value_t = 181)]
+    nodes: usize,
+    /// Output CSV file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// The options of `simulate`.
+#[derive(clap::Args, Debug)]
+struct SimulateArgs {
+    /// Scenario JSON file.
+    #[arg(long)]
+    scenario: PathBuf,
+    /// Controller: straight | hjr | neurohjr.
+    #[arg(long, default_value = "hjr")]
+    controller: ControllerKind,
+    /// Model file of the `neurohjr` controller (trained with the interactive preset when
+    /// absent).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Sensor range ρ, metres.
+    #[arg(long, default_value_t = 5.0)]
+    sensor_radius: f64,
+    /// Grid method of the `hjr` controller.
+    #[arg(long, default_value = "levelset")]
+    method: Method,
+    /// Print the metrics as one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Turn off the `neurohjr` controller's one-step safety check (the network alone).
+    #[arg(long)]
+    no_safety_check: bool,
+    /// When the `neurohjr` controller switches to the network: verge (the next straight step
+    /// would enter a sensed unsafe disc) | sense (a sensed unsafe disc blocks the straight
+    /// line to the goal).
+    #[arg(long, default_value = "verge")]
+    switch: SwitchRule,
+    /// When a NeuroHJR-T model (`train --preset reach`) drives its policy: start (the whole
+    /// route) | sensed (only while a sensed unsafe disc blocks the straight line).
+    #[arg(long, default_value = "start")]
+    engage: Engage,
+}
+
+/// The options of `train`.
+#[derive(clap::Args, Debug)]
+struct TrainArgs {
+    /// Scenario JSON file.
+    #[arg(long)]
+    scenario: PathBuf,
+    /// Training preset: interactive | paper | reach (NeuroHJR-T).
+    #[arg(long, default_value = "interactive")]
+    preset: Preset,
+    /// Override the preset's number of epochs (optimiser steps).
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Seed of the weights, points and batches.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output model file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// The options of `value`.
+#[derive(clap::Args, Debug)]
+struct ValueArgs {
+    /// Model file from `train`.
+    #[arg(long)]
+    model: PathBuf,
+    /// Nodes along the world's longer side (the shorter side gets as many as keep the cells
+    /// square).
+    #[arg(long, default_value_t = 181)]
+    nodes: usize,
+    /// Output CSV file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// The options of `scenario`.
+#[derive(clap::Args, Debug)]
+struct ScenarioArgs {
+    /// Built-in name: scenario-1 | scenario-2 | scenario-3, or one of the hard worlds: wall |
+    /// u-trap | dense-30 | goal-cluster.
+    #[arg(long, conflicts_with = "random")]
+    builtin: Option<String>,
+    /// Random scenario (with --seed and --obstacles).
+    #[arg(long)]
+    random: bool,
+    /// Seed of the random scenario.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Number of random obstacles.
+    #[arg(long, default_value_t = 10)]
+    obstacles: usize,
+    /// Output file (stdout when absent).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// The options of `bench`.
+#[derive(clap::Args, Debug)]
+struct BenchArgs {
+    /// Run only the benchmark of this name.
+    #[arg(long)]
+    only: Option<String>,
+    /// JSON lines (the only format; accepted for clarity).
+    #[arg(long)]
+    json: bool,
+    /// The scaling study instead: solve, training and query times against grid size and
+    /// obstacle count, and both methods' Monte Carlo on crowded worlds; needs `--out`.
+    #[arg(long, conflicts_with = "only")]
+    scaling: bool,
+    /// Folder for `scaling.csv` and the plots (created if missing).
+    #[arg(long, requires = "scaling")]
+    out: Option<std::path::PathBuf>,
+    /// Monte Carlo runs per method and world of the scaling study (default 20).
+    #[arg(long, requires = "scaling", value_parser = clap::value_parser!(u64).range(1..=1000))]
+    runs: Option<u64>,
+    /// A seconds-long scaling study (two sizes, two counts, one short-trained world).
+    #[arg(long, requires = "scaling")]
+    quick: bool,
 }
 
 /// The options of `reproduce`.
@@ -785,180 +809,202 @@ fn load_scenario(path: &PathBuf) -> Result<Scenario, String> {
 
 fn dispatch(cmd: Command) -> Result<(), String> {
     match cmd {
-        Command::Solve {
-            scenario,
-            method,
-            nodes,
-            out,
-        } => {
-            let s = load_scenario(&scenario)?;
-            let settings = SolveSettings::new(method, nodes);
-            let clock = web_time::Instant::now();
-            let v = hjr::solve(&s, &settings).map_err(|e| e.to_string())?;
-            let seconds = clock.elapsed().as_secs_f64();
-            std::fs::write(&out, v.to_csv())
-                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-            let at_start = v.interpolate(s.start);
-            let summary = serde_json::json!({
-                "method": method.name(),
-                "nodes": nodes,
-                "nx": v.grid.nx,
-                "ny": v.grid.ny,
-                "seconds": seconds,
-                "value_at_start": if at_start.is_finite() { serde_json::json!(at_start) } else { serde_json::json!("inf") },
-            });
-            emit(&summary.to_string())?;
-            Ok(())
-        }
-        Command::Simulate {
-            scenario,
-            controller,
-            sensor_radius,
-            method,
-            json,
-            model,
-            no_safety_check,
-            switch,
-            engage,
-        } => {
-            let s = load_scenario(&scenario)?;
-            if !(sensor_radius.is_finite() && sensor_radius >= 0.0) {
-                return Err(format!(
-                    "--sensor-radius must be a finite, non-negative number, got {sensor_radius}"
-                ));
-            }
-            let cfg = RolloutConfig {
-                sensor_range: sensor_radius,
-                ..RolloutConfig::default()
-            };
-            let mut ctrl: Box<dyn Controller> = match controller {
-                ControllerKind::Straight => Box::new(StraightController::default()),
-                ControllerKind::Hjr => Box::new(HjrController::new(
-                    HjrControllerSettings {
-                        method,
-                        ..HjrControllerSettings::default()
-                    },
-                    cfg.dynamics,
-                )),
-                ControllerKind::NeuroHjr => {
-                    let w = match model {
-                        Some(p) => load_model(&p, &s)?,
-                        None => {
-                            eprintln!(
-                                "no --model given: training with the interactive preset first"
-                            );
-                            train_with_progress(&s, TrainConfig::preset(Preset::Interactive))?
-                        }
-                    };
-                    // By the model's kind: the paper's switching controller or NeuroHJR-T.
-                    let settings = NeuroHjrSettings {
-                        safety_check: !no_safety_check,
-                        switch,
-                        ..NeuroHjrSettings::default()
-                    };
-                    network_controller(&w, settings, engage, cfg.dynamics)
-                }
-            };
-            let rec = rollout(&s, s.start, None, ctrl.as_mut(), &cfg);
-            if json {
-                emit(&serde_json::to_string(&rec.metrics).map_err(|e| e.to_string())?)?;
-            } else {
-                emit(&format!("{}: {}", ctrl.name(), rec.metrics))?;
-            }
-            Ok(())
-        }
-        Command::Train {
-            scenario,
-            preset,
-            epochs,
-            seed,
-            out,
-        } => {
-            let s = load_scenario(&scenario)?;
-            let mut cfg = TrainConfig::preset(preset);
-            if let Some(e) = epochs {
-                if !(1..=neurohjr::pinn::MAX_EPOCHS).contains(&e) {
-                    return Err(format!(
-                        "`--epochs` must be in 1..={}, got {e}",
-                        neurohjr::pinn::MAX_EPOCHS
-                    ));
-                }
-                cfg.epochs = e;
-            }
-            cfg.seed = seed;
-            cfg.validate().map_err(|e| e.to_string())?;
-            // Before an hour of training, not after it.
-            check_writable(&out)?;
-            let w = train_with_progress(&s, cfg)?;
-            std::fs::write(&out, w.to_json())
-                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-            eprintln!("saved {} ({} epochs)", out.display(), w.epochs);
-            Ok(())
-        }
-        Command::Value { model, nodes, out } => {
-            let text = read_text(&model, "model")?;
-            let w =
-                PinnWeights::from_json(&text).map_err(|e| format!("{}: {e}", model.display()))?;
-            if !(2..=4001).contains(&nodes) {
-                return Err(format!("--nodes must be in 2..=4001, got {nodes}"));
-            }
-            check_writable(&out)?;
-            let grid = hjr::Grid::uniform(w.config.world, nodes);
-            let (values, _) = w.field(&grid);
-            let v = hjr::ValueGrid {
-                grid,
-                values,
-                work: 0,
-            };
-            std::fs::write(&out, v.to_csv())
-                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-            Ok(())
-        }
+        Command::Solve(args) => solve_cmd(args),
+        Command::Simulate(args) => simulate_cmd(args),
+        Command::Train(args) => train_cmd(args),
+        Command::Value(args) => value_cmd(args),
         Command::Reproduce(args) => reproduce_cmd(args),
         Command::Publish(args) => publish_cmd(args),
-        Command::Scenario {
-            builtin,
-            random,
-            seed,
-            obstacles,
-            out,
-        } => {
-            let s = match (builtin, random) {
-                (Some(name), _) => Scenario::builtin(&name)
-                    .or_else(|_| Scenario::hard(&name))
-                    .map_err(|e| e.to_string())?,
-                (None, true) => Scenario::random(seed, obstacles, Placement::Uniform)
-                    .map_err(|e| e.to_string())?,
-                (None, false) => return Err("give --builtin NAME or --random".into()),
+        Command::Scenario(args) => scenario_cmd(args),
+        Command::Bench(args) => bench_cmd(args),
+    }
+}
+
+/// `solve`: the grid solve of a scenario file, written as CSV, and a JSON summary line.
+fn solve_cmd(args: SolveArgs) -> Result<(), String> {
+    let SolveArgs {
+        scenario,
+        method,
+        nodes,
+        out,
+    } = args;
+    let s = load_scenario(&scenario)?;
+    let settings = SolveSettings::new(method, nodes);
+    let clock = web_time::Instant::now();
+    let v = hjr::solve(&s, &settings).map_err(|e| e.to_string())?;
+    let seconds = clock.elapsed().as_secs_f64();
+    std::fs::write(&out, v.to_csv()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    let at_start = v.interpolate(s.start);
+    let summary = serde_json::json!({
+        "method": method.name(),
+        "nodes": nodes,
+        "nx": v.grid.nx,
+        "ny": v.grid.ny,
+        "seconds": seconds,
+        "value_at_start": if at_start.is_finite() { serde_json::json!(at_start) } else { serde_json::json!("inf") },
+    });
+    emit(&summary.to_string())?;
+    Ok(())
+}
+
+/// `simulate`: one run of one controller from the scenario's start; its metrics printed.
+fn simulate_cmd(args: SimulateArgs) -> Result<(), String> {
+    let SimulateArgs {
+        scenario,
+        controller,
+        model,
+        sensor_radius,
+        method,
+        json,
+        no_safety_check,
+        switch,
+        engage,
+    } = args;
+    let s = load_scenario(&scenario)?;
+    if !(sensor_radius.is_finite() && sensor_radius >= 0.0) {
+        return Err(format!(
+            "--sensor-radius must be a finite, non-negative number, got {sensor_radius}"
+        ));
+    }
+    let cfg = RolloutConfig {
+        sensor_range: sensor_radius,
+        ..RolloutConfig::default()
+    };
+    let mut ctrl: Box<dyn Controller> = match controller {
+        ControllerKind::Straight => Box::new(StraightController::default()),
+        ControllerKind::Hjr => Box::new(HjrController::new(
+            HjrControllerSettings {
+                method,
+                ..HjrControllerSettings::default()
+            },
+            cfg.dynamics,
+        )),
+        ControllerKind::NeuroHjr => {
+            let w = match model {
+                Some(p) => load_model(&p, &s)?,
+                None => {
+                    eprintln!("no --model given: training with the interactive preset first");
+                    train_with_progress(&s, TrainConfig::preset(Preset::Interactive))?
+                }
             };
-            let text = s.to_json();
-            match out {
-                Some(p) => std::fs::write(&p, text + "\n")
-                    .map_err(|e| format!("cannot write {}: {e}", p.display()))?,
-                None => emit(&text)?,
-            }
-            Ok(())
-        }
-        Command::Bench {
-            scaling: true,
-            out,
-            runs,
-            quick,
-            ..
-        } => {
-            let out = out.ok_or("bench --scaling needs --out DIR")?;
-            let mut cfg = if quick {
-                neurohjr::bench::scaling::ScalingConfig::quick()
-            } else {
-                neurohjr::bench::scaling::ScalingConfig::default()
+            // By the model's kind: the paper's switching controller or NeuroHJR-T.
+            let settings = NeuroHjrSettings {
+                safety_check: !no_safety_check,
+                switch,
+                ..NeuroHjrSettings::default()
             };
-            if let Some(r) = runs {
-                cfg.runs = r as usize;
-            }
-            emit_lines(|e| neurohjr::bench::scaling::run(&cfg, &out, e).map(|_| ()))
+            network_controller(&w, settings, engage, cfg.dynamics)
         }
-        Command::Bench { only, .. } => {
-            emit_lines(|e| neurohjr::bench::run(only.as_deref(), e).map_err(|e| e.to_string()))
+    };
+    let rec = rollout(&s, s.start, None, ctrl.as_mut(), &cfg);
+    if json {
+        emit(&serde_json::to_string(&rec.metrics).map_err(|e| e.to_string())?)?;
+    } else {
+        emit(&format!("{}: {}", ctrl.name(), rec.metrics))?;
+    }
+    Ok(())
+}
+
+/// `train`: a network trained on a scenario file, saved as JSON.
+fn train_cmd(args: TrainArgs) -> Result<(), String> {
+    let TrainArgs {
+        scenario,
+        preset,
+        epochs,
+        seed,
+        out,
+    } = args;
+    let s = load_scenario(&scenario)?;
+    let mut cfg = TrainConfig::preset(preset);
+    if let Some(e) = epochs {
+        if !(1..=neurohjr::pinn::MAX_EPOCHS).contains(&e) {
+            return Err(format!(
+                "`--epochs` must be in 1..={}, got {e}",
+                neurohjr::pinn::MAX_EPOCHS
+            ));
         }
+        cfg.epochs = e;
+    }
+    cfg.seed = seed;
+    cfg.validate().map_err(|e| e.to_string())?;
+    // Before an hour of training, not after it.
+    check_writable(&out)?;
+    let w = train_with_progress(&s, cfg)?;
+    std::fs::write(&out, w.to_json())
+        .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    eprintln!("saved {} ({} epochs)", out.display(), w.epochs);
+    Ok(())
+}
+
+/// `value`: a saved network's V (T_nn for a reach model) on a node grid, as CSV.
+fn value_cmd(args: ValueArgs) -> Result<(), String> {
+    let ValueArgs { model, nodes, out } = args;
+    let text = read_text(&model, "model")?;
+    let w = PinnWeights::from_json(&text).map_err(|e| format!("{}: {e}", model.display()))?;
+    if !(2..=4001).contains(&nodes) {
+        return Err(format!("--nodes must be in 2..=4001, got {nodes}"));
+    }
+    check_writable(&out)?;
+    let grid = hjr::Grid::uniform(w.config.world, nodes);
+    let (values, _) = w.field(&grid);
+    let v = hjr::ValueGrid {
+        grid,
+        values,
+        work: 0,
+    };
+    std::fs::write(&out, v.to_csv()).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    Ok(())
+}
+
+/// `scenario`: a built-in, hard or random world written as JSON.
+fn scenario_cmd(args: ScenarioArgs) -> Result<(), String> {
+    let ScenarioArgs {
+        builtin,
+        random,
+        seed,
+        obstacles,
+        out,
+    } = args;
+    let s = match (builtin, random) {
+        (Some(name), _) => Scenario::builtin(&name)
+            .or_else(|_| Scenario::hard(&name))
+            .map_err(|e| e.to_string())?,
+        (None, true) => {
+            Scenario::random(seed, obstacles, Placement::Uniform).map_err(|e| e.to_string())?
+        }
+        (None, false) => return Err("give --builtin NAME or --random".into()),
+    };
+    let text = s.to_json();
+    match out {
+        Some(p) => std::fs::write(&p, text + "\n")
+            .map_err(|e| format!("cannot write {}: {e}", p.display()))?,
+        None => emit(&text)?,
+    }
+    Ok(())
+}
+
+/// `bench`: the benchmarks, or with `--scaling` the scaling study.
+fn bench_cmd(args: BenchArgs) -> Result<(), String> {
+    let BenchArgs {
+        only,
+        scaling,
+        out,
+        runs,
+        quick,
+        ..
+    } = args;
+    if scaling {
+        let out = out.ok_or("bench --scaling needs --out DIR")?;
+        let mut cfg = if quick {
+            neurohjr::bench::scaling::ScalingConfig::quick()
+        } else {
+            neurohjr::bench::scaling::ScalingConfig::default()
+        };
+        if let Some(r) = runs {
+            cfg.runs = r as usize;
+        }
+        emit_lines(|e| neurohjr::bench::scaling::run(&cfg, &out, e).map(|_| ()))
+    } else {
+        emit_lines(|e| neurohjr::bench::run(only.as_deref(), e).map_err(|e| e.to_string()))
     }
 }

@@ -490,3 +490,9 @@ pub fn tables(r: &Report) -> Tables {
     });
     out
 }
+
+/// Tables I and II's reduction: (HJR − NeuroHJR) / HJR in percent; `None` without a positive
+/// HJR figure.
+pub fn reduction_pct(neurohjr: f64, hjr: f64) -> Option<f64> {
+    (hjr > 0.0).then(|| (hjr - neurohjr) / hjr * 100.0)
+}

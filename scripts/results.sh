@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates every measured figure of the docs: both presets' reproductions, the scaling
-# study and the benchmarks, then `neurohjr publish` writes docs/results.md,
+# study and the benchmarks (native, and wasm32 under Node.js where node is installed), then `neurohjr publish` writes docs/results.md,
 # docs/performance.md, docs/figures/, docs/data/ and the README's claim table from them.
 # The paper preset's three trainings are most of its time (docs/results.md gives each step's
 # wall time); OUT=DIR puts the raw outputs elsewhere (default out/), and a second run reuses
@@ -35,5 +35,13 @@ echo "== bench --scaling"
 timed "$OUT/scaling" "$B" bench --scaling --out "$OUT/scaling" >"$OUT/scaling.jsonl"
 echo "== bench"
 "$B" bench >"$OUT/bench.jsonl"
+wasm=()
+if command -v node >/dev/null && command -v wasm-bindgen >/dev/null; then
+  echo "== bench/wasm/run.sh"
+  bash bench/wasm/run.sh >"$OUT/wasm.jsonl"
+  wasm=(--wasm "$OUT/wasm.jsonl")
+else
+  echo "== bench/wasm/run.sh left out (it needs node and wasm-bindgen-cli: scripts/web-tools.sh)"
+fi
 "$B" publish "${paper[@]}" --interactive "$OUT/interactive" --scaling "$OUT/scaling" \
-  --bench "$OUT/bench.jsonl"
+  --bench "$OUT/bench.jsonl" "${wasm[@]}"

@@ -529,6 +529,10 @@ struct PublishArgs {
     /// `neurohjr bench`'s output (JSON lines).
     #[arg(long)]
     bench: PathBuf,
+    /// `bash bench/wasm/run.sh`'s output (JSON lines): the wasm32 steps beside the native ones
+    /// on the performance page.
+    #[arg(long)]
+    wasm: Option<PathBuf>,
     /// The docs folder to write into.
     #[arg(long, default_value = "docs")]
     docs: PathBuf,
@@ -621,17 +625,11 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     let scaling_path = a.scaling.join("scaling.csv");
     let scaling = Scaling::parse(&read_text(&scaling_path, "scaling study")?)
         .map_err(|e| format!("{}: {e}", scaling_path.display()))?;
-    let bench_text = read_text(&a.bench, "bench output")?;
-    let mut lines = Vec::new();
-    for (i, l) in bench_text.lines().enumerate() {
-        if l.trim().is_empty() {
-            continue;
-        }
-        lines.push(
-            serde_json::from_str::<serde_json::Value>(l)
-                .map_err(|e| format!("{} line {}: {e}", a.bench.display(), i + 1))?,
-        );
-    }
+    let lines = read_json_lines(&a.bench, "bench output")?;
+    let wasm = match &a.wasm {
+        Some(p) => read_json_lines(p, "wasm bench output")?,
+        None => Vec::new(),
+    };
     let wall = |dir: &PathBuf| {
         std::fs::read_to_string(dir.join("wall_s.txt"))
             .ok()
@@ -705,6 +703,9 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
         }
     }
     copy(a.bench.clone(), data_dir.join("bench.jsonl"))?;
+    if let Some(p) = &a.wasm {
+        copy(p.clone(), data_dir.join("wasm.jsonl"))?;
+    }
     let input = ResultsInput {
         paper: paper.as_ref(),
         interactive: &interactive,
@@ -724,7 +725,7 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
     write(a.docs.join("results.md"), &page)?;
     write(
         a.docs.join("performance.md"),
-        &publish::performance_page(&lines, &machine, "solve_sweep_181"),
+        &publish::performance_page(&lines, &wasm, &machine, "solve_sweep_181"),
     )?;
     let block =
         publish::readme_block(paper.as_ref(), &interactive, &scaling).map_err(|e| e.to_string())?;
@@ -744,6 +745,22 @@ fn publish_cmd(a: PublishArgs) -> Result<(), String> {
 
 /// Reads a text file of at most [`MAX_INPUT_BYTES`] (so that `/dev/zero` or a huge file is
 /// refused instead of exhausting memory); `what` names it in the error.
+/// The JSON objects of a JSON-lines file (blank lines skipped), each error naming the line.
+fn read_json_lines(path: &PathBuf, what: &str) -> Result<Vec<serde_json::Value>, String> {
+    let text = read_text(path, what)?;
+    let mut lines = Vec::new();
+    for (i, l) in text.lines().enumerate() {
+        if l.trim().is_empty() {
+            continue;
+        }
+        lines.push(
+            serde_json::from_str::<serde_json::Value>(l)
+                .map_err(|e| format!("{} line {}: {e}", path.display(), i + 1))?,
+        );
+    }
+    Ok(lines)
+}
+
 fn read_text(path: &PathBuf, what: &str) -> Result<String, String> {
     use std::io::Read;
     let f = std::fs::File::open(path)

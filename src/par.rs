@@ -12,6 +12,18 @@ pub(crate) fn avx_detected() -> bool {
     }
 }
 
+/// Threads that [`for_each_mut`] and [`map`] spread over: rayon's pool natively, 1 in wasm32.
+pub(crate) fn threads() -> usize {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        rayon::current_num_threads()
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        1
+    }
+}
+
 /// Runs `f` on every item: natively on all cores (rayon), in wasm32 (no threads) one after
 /// another. Natively each call goes through `pulp`'s dispatch, which enables the CPU's widest
 /// vector unit only for what LLVM inlines into the dispatched function; the closures' own loops

@@ -47,7 +47,8 @@ fn time_runs(runs: usize, warmup: bool, work: &mut dyn FnMut()) -> Vec<f64> {
     ms
 }
 
-/// Times `b`: one warm-up, then `b.runs` runs; returns the JSON line.
+/// Times `b`: one warm-up, then `b.runs` runs; returns the JSON line (with the threads the
+/// work could spread over, so that a one-core run is told apart).
 pub fn time_bench(b: &mut Bench) -> String {
     let mut ms = time_runs(b.runs, b.warmup, &mut b.work);
     let median = median(&mut ms);
@@ -56,6 +57,7 @@ pub fn time_bench(b: &mut Bench) -> String {
         "median_ms": median,
         "min_ms": ms[0],
         "runs": ms.len(),
+        "threads": crate::par::threads(),
     })
     .to_string()
 }

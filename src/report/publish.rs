@@ -810,8 +810,15 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
 }
 
 /// The performance page from `neurohjr bench`'s JSON lines: one row per benchmark with its
-/// median, its fastest run and its ratio to `anchor`'s median in the same run.
-pub fn performance_page(lines: &[serde_json::Value], machine: &Machine, anchor: &str) -> String {
+/// median, its fastest run and its ratio to `anchor`'s median in the same run; then, when
+/// `wasm` holds `bash bench/wasm/run.sh`'s lines, the wasm32 steps against the native ones of
+/// that same run ([`wasm_section`]).
+pub fn performance_page(
+    lines: &[serde_json::Value],
+    wasm: &[serde_json::Value],
+    machine: &Machine,
+    anchor: &str,
+) -> String {
     let median = |v: &serde_json::Value| v.get("median_ms").and_then(serde_json::Value::as_f64);
     let base = lines
         .iter()
@@ -850,9 +857,63 @@ pub fn performance_page(lines: &[serde_json::Value], machine: &Machine, anchor: 
             fmt_sig(min)
         ));
     }
-    s.push_str(
-        "\nWhat each benchmark times is in `docs/cli.md` (\"bench\"); the same step compiled \
-         to wasm32 is timed under Node.js by `bash bench/wasm/run.sh`.\n",
+    s.push_str("\nWhat each benchmark times is in `docs/cli.md` (\"bench\").\n");
+    s.push_str(&wasm_section(wasm));
+    s
+}
+
+/// The wasm32 section of the performance page from `bash bench/wasm/run.sh`'s lines: each
+/// wasm32 step (`"target": "wasm32"`, one thread: wasm32 here has none) beside the native
+/// step of the same name from the same run, on one thread where the run has that line (the
+/// like-for-like figure) and on every core. Without wasm32 lines it says how to measure them.
+pub fn wasm_section(lines: &[serde_json::Value]) -> String {
+    let field = |v: &serde_json::Value, k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+    let name = |v: &serde_json::Value| v.get("bench").and_then(|b| b.as_str()).map(String::from);
+    let is_wasm =
+        |v: &serde_json::Value| v.get("target").and_then(|t| t.as_str()) == Some("wasm32");
+    let native = |bench: &str, one_thread: bool| {
+        lines
+            .iter()
+            .filter(|v| !is_wasm(v) && name(v).as_deref() == Some(bench))
+            .find(|v| (field(v, "threads") == Some(1.0)) == one_thread)
+            .and_then(|v| field(v, "median_ms"))
+    };
+    let rows: Vec<String> = lines
+        .iter()
+        .filter(|v| is_wasm(v))
+        .filter_map(|v| Some((name(v)?, field(v, "median_ms")?, field(v, "min_ms"))))
+        .map(|(bench, median, min)| {
+            let base = bench.strip_suffix("_gemm").unwrap_or(&bench);
+            let (one, all) = (native(base, true), native(base, false));
+            let cell = |x: Option<f64>| x.map_or("–".into(), fmt_sig);
+            let ratio = |x: Option<f64>| x.map_or("–".into(), |n| fmt_sig(median / n));
+            format!(
+                "| `{bench}` | {} | {} | {} | {} | {} | {} |\n",
+                fmt_sig(median),
+                cell(min),
+                cell(one),
+                ratio(one),
+                cell(all),
+                ratio(all),
+            )
+        })
+        .collect();
+    if rows.is_empty() {
+        return "\nThe same steps compiled to wasm32 are timed under Node.js by `bash \
+                bench/wasm/run.sh`; `neurohjr publish --wasm` adds its lines here.\n"
+            .into();
+    }
+    let mut s = String::from(
+        "\n## wasm32 under Node.js\n\n`bash bench/wasm/run.sh`: the training step and the \
+         policy query compiled to wasm32 with simd128 (one thread: the browser's worker), \
+         beside the native figures of the same steps from the same run. `_gemm` is the same \
+         step with gemm's kernels in place of the 4 × 8 block (`src/pinn/kernel.rs`). \
+         Medians in ms.\n\n| benchmark | wasm32 | wasm32 fastest | native, one thread | \
+         wasm32 / native one thread | native, every core | wasm32 / native every core \
+         |\n|---|---|---|---|---|---|---|\n",
     );
+    for r in rows {
+        s.push_str(&r);
+    }
     s
 }

@@ -867,7 +867,7 @@ fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
     .iter()
     .map(|l| serde_json::from_str(l).unwrap())
     .collect();
-    let perf = performance_page(&lines, &machine, "solve_sweep_181");
+    let perf = performance_page(&lines, &[], &machine, "solve_sweep_181");
     assert!(
         perf.contains("| `solve_sweep_181` | 9 | 8.00 | 7.50 | 1.00 |"),
         "{perf}"
@@ -875,6 +875,32 @@ fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
     assert!(
         perf.contains("| `pinn_epoch_13000` | 5 | 56.0 | 50.0 | 7.00 |"),
         "{perf}"
+    );
+    assert!(!perf.contains("## wasm32"), "no wasm32 lines, no section");
+    // `bench/wasm/run.sh`'s lines: each wasm32 step against the native one of the same run, on
+    // one thread and on every core; a step without a native line gets dashes.
+    let wasm: Vec<serde_json::Value> = [
+        r#"{"bench":"pinn_epoch_13000","median_ms":200.0,"min_ms":190.0,"runs":5,"target":"wasm32"}"#,
+        r#"{"bench":"pinn_epoch_13000_gemm","median_ms":300.0,"min_ms":280.0,"runs":5,"target":"wasm32"}"#,
+        r#"{"bench":"pinn_step_512","median_ms":9.0,"min_ms":8.0,"runs":5,"target":"wasm32"}"#,
+        r#"{"bench":"kernel_check","max_abs_err":1e-7,"target":"wasm32"}"#,
+        r#"{"bench":"pinn_epoch_13000","median_ms":100.0,"min_ms":95.0,"runs":5,"threads":2}"#,
+        r#"{"bench":"pinn_epoch_13000","median_ms":50.0,"min_ms":45.0,"runs":5,"threads":1}"#,
+    ]
+    .iter()
+    .map(|l| serde_json::from_str(l).unwrap())
+    .collect();
+    let perf = performance_page(&lines, &wasm, &machine, "solve_sweep_181");
+    for row in [
+        "| `pinn_epoch_13000` | 200 | 190 | 50.0 | 4.00 | 100 | 2.00 |",
+        "| `pinn_epoch_13000_gemm` | 300 | 280 | 50.0 | 6.00 | 100 | 3.00 |",
+        "| `pinn_step_512` | 9.00 | 8.00 | – | – | – | – |",
+    ] {
+        assert!(perf.contains(row), "{row} in {perf}");
+    }
+    assert!(
+        !perf.contains("kernel_check"),
+        "lines without a time are left out"
     );
 }
 

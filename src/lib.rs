@@ -17,6 +17,7 @@
 //! | [`worker`] | the compute worker: its message protocol and engine, a thread natively and a Web Worker in the browser |
 //! | [`share`] | the state carried by a link |
 //! | [`json`] | JSON input whose errors name the field |
+//! | [`mod@names`] | each enum's names (CLI, tables, files, app) written once |
 //! | `app` | the egui UI (feature `app`, on by default) |
 //!
 //! A first reading: [`Scenario`] and [`sim::rollout`] (one run of a controller through a
@@ -38,6 +39,7 @@ pub mod share;
 pub mod worker;
 
 pub mod json;
+pub mod names;
 mod par;
 
 #[cfg(feature = "app")]

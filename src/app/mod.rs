@@ -64,16 +64,11 @@ pub enum StateSource {
     Default,
 }
 
-impl StateSource {
-    /// The name in the log line.
-    pub fn name(self) -> &'static str {
-        match self {
-            StateSource::Url => "url",
-            StateSource::Storage => "storage",
-            StateSource::Default => "default",
-        }
-    }
-}
+crate::names!(StateSource, "state source", {
+    Url => "url",
+    Storage => "storage",
+    Default => "default",
+});
 
 /// A status message under the top bar.
 struct Message {

@@ -27,26 +27,10 @@ pub enum Method {
     Sweep,
 }
 
-impl std::str::FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "levelset" => Ok(Method::Levelset),
-            "sweep" => Ok(Method::Sweep),
-            other => Err(format!("unknown method `{other}` (levelset|sweep)")),
-        }
-    }
-}
-
-impl Method {
-    /// The CLI name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Levelset => "levelset",
-            Method::Sweep => "sweep",
-        }
-    }
-}
+crate::names!(Method, "method", {
+    Levelset => "levelset",
+    Sweep => "sweep",
+});
 
 /// Spatial derivative approximation of the level-set method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

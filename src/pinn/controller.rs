@@ -34,29 +34,10 @@ pub enum SwitchRule {
     Sense,
 }
 
-impl SwitchRule {
-    /// Both rules, `verge` first.
-    pub const ALL: [SwitchRule; 2] = [SwitchRule::Verge, SwitchRule::Sense];
-
-    /// The name in the CLI, the tables and the app.
-    pub fn name(self) -> &'static str {
-        match self {
-            SwitchRule::Verge => "verge",
-            SwitchRule::Sense => "sense",
-        }
-    }
-}
-
-impl std::str::FromStr for SwitchRule {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "verge" => Ok(SwitchRule::Verge),
-            "sense" => Ok(SwitchRule::Sense),
-            o => Err(format!("unknown switch rule `{o}` (verge|sense)")),
-        }
-    }
-}
+crate::names!(SwitchRule, "switch rule", {
+    Verge => "verge",
+    Sense => "sense",
+});
 
 /// When to switch. Defaults: switch when the next straight step would come within 0.3 m of a
 /// sensed unsafe disc; resume when the whole segment to the goal clears them by 0.3 m.
@@ -291,26 +272,10 @@ pub enum Engage {
     Sensed,
 }
 
-impl Engage {
-    /// The name in the CLI and the tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            Engage::Start => "start",
-            Engage::Sensed => "sensed",
-        }
-    }
-}
-
-impl std::str::FromStr for Engage {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "start" => Ok(Engage::Start),
-            "sensed" => Ok(Engage::Sensed),
-            o => Err(format!("unknown engage rule `{o}` (start|sensed)")),
-        }
-    }
-}
+crate::names!(Engage, "engage rule", {
+    Start => "start",
+    Sensed => "sensed",
+});
 
 /// Settings of the NeuroHJR-T controller. Defaults: from the start, the grid policy's dead band,
 /// a 2 s lookahead, the safety check on.

@@ -31,15 +31,10 @@ pub enum ValueKind {
     Reach,
 }
 
-impl ValueKind {
-    /// The name in the CLI, the tables and the app.
-    pub fn name(self) -> &'static str {
-        match self {
-            ValueKind::Safety => "safety",
-            ValueKind::Reach => "reach",
-        }
-    }
-}
+crate::names!(ValueKind, "value kind", {
+    Safety => "safety",
+    Reach => "reach",
+});
 
 /// NeuroHJR-T's training settings. Defaults chosen by measurement (docs/method.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

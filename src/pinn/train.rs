@@ -36,19 +36,13 @@ pub enum Preset {
     Reach,
 }
 
+crate::names!(Preset, "preset", {
+    Interactive => "interactive",
+    Paper => "paper",
+    Reach => "reach",
+});
+
 impl Preset {
-    /// Every preset, in the order the app lists them.
-    pub const ALL: [Preset; 3] = [Preset::Interactive, Preset::Paper, Preset::Reach];
-
-    /// The name in the CLI, the weights files and the app.
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Paper => "paper",
-            Preset::Interactive => "interactive",
-            Preset::Reach => "reach",
-        }
-    }
-
     /// Steps of the app's live retrain after an edit, by default: 300 for the paper's kind, 1000
     /// for NeuroHJR-T, whose time must move its shadow behind a moved obstacle (300 steps left
     /// 4 of 12 edited built-ins stalled, 1000 none: `cargo run --release --example
@@ -57,18 +51,6 @@ impl Preset {
         match self {
             Preset::Paper | Preset::Interactive => 300,
             Preset::Reach => 1000,
-        }
-    }
-}
-
-impl std::str::FromStr for Preset {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "paper" => Ok(Preset::Paper),
-            "interactive" => Ok(Preset::Interactive),
-            "reach" => Ok(Preset::Reach),
-            o => Err(format!("unknown preset `{o}` (paper|interactive|reach)")),
         }
     }
 }

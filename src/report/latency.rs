@@ -22,17 +22,11 @@ pub enum LatencyMode {
     Modeled,
 }
 
-impl std::str::FromStr for LatencyMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "none" => Ok(Self::None),
-            "measured" => Ok(Self::Measured),
-            "modeled" | "modelled" => Ok(Self::Modeled),
-            o => Err(format!("unknown latency `{o}` (none|measured|modeled)")),
-        }
-    }
-}
+crate::names!(LatencyMode, "latency", {
+    None => "none",
+    Measured => "measured",
+    Modeled => "modeled",
+});
 
 /// The modelled latency's constants: seconds per unit of work. The defaults are the median of
 /// three runs of `neurohjr bench --only latency_calibration` (each the median of 9) on a

@@ -93,18 +93,15 @@ pub enum McMethod {
     NeuroHjrTAlone,
 }
 
-impl McMethod {
-    /// The name in the tables and `report.json`.
-    pub fn name(self) -> &'static str {
-        match self {
-            McMethod::NeuroHjr => "neurohjr",
-            McMethod::NeuroHjrAlone => "neurohjr-alone",
-            McMethod::Hjr => "hjr",
-            McMethod::NeuroHjrT => "neurohjr-t",
-            McMethod::NeuroHjrTAlone => "neurohjr-t-alone",
-        }
-    }
+crate::names!(McMethod, "method", {
+    NeuroHjr => "neurohjr",
+    NeuroHjrAlone => "neurohjr-alone",
+    Hjr => "hjr",
+    NeuroHjrT => "neurohjr-t",
+    NeuroHjrTAlone => "neurohjr-t-alone",
+});
 
+impl McMethod {
     /// Whether the method drives the paper's network (and so has a switching rule).
     pub fn is_network(self) -> bool {
         matches!(self, McMethod::NeuroHjr | McMethod::NeuroHjrAlone)

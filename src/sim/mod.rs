@@ -49,33 +49,11 @@ pub enum ControllerKind {
     Straight,
 }
 
-impl ControllerKind {
-    /// All of them, in table order.
-    pub const ALL: [ControllerKind; 3] = [
-        ControllerKind::NeuroHjr,
-        ControllerKind::Hjr,
-        ControllerKind::Straight,
-    ];
-
-    /// The name in logs, tables and the CLI.
-    pub fn name(self) -> &'static str {
-        match self {
-            ControllerKind::NeuroHjr => "neurohjr",
-            ControllerKind::Hjr => "hjr",
-            ControllerKind::Straight => "straight",
-        }
-    }
-}
-
-impl std::str::FromStr for ControllerKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        ControllerKind::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| format!("unknown controller `{s}` (straight|hjr|neurohjr)"))
-    }
-}
+crate::names!(ControllerKind, "controller", {
+    NeuroHjr => "neurohjr",
+    Hjr => "hjr",
+    Straight => "straight",
+});
 
 /// What a controller sees at one step.
 #[derive(Debug, Clone, Copy)]

@@ -92,6 +92,15 @@ pub enum Reason {
     NoProgress,
 }
 
+crate::names!(Reason, "reason", {
+    Timeout => "timeout",
+    Unreachable => "unreachable",
+    Collided => "collided",
+    Stalled => "stalled",
+    Looping => "looping",
+    NoProgress => "no progress",
+});
+
 impl Reason {
     /// The reasons a run ends early, before its time limit, without a collision: the order of
     /// the tables' columns.
@@ -101,18 +110,6 @@ impl Reason {
         Reason::NoProgress,
         Reason::Unreachable,
     ];
-
-    /// The name in the tables and the CLI's JSON.
-    pub fn name(self) -> &'static str {
-        match self {
-            Reason::Timeout => "timeout",
-            Reason::Unreachable => "unreachable",
-            Reason::Collided => "collided",
-            Reason::Stalled => "stalled",
-            Reason::Looping => "looping",
-            Reason::NoProgress => "no progress",
-        }
-    }
 }
 
 /// A run ends as [`Reason::Stalled`] when its last this many positions (10 s at Δt = 0.1 s) lie

@@ -5,6 +5,7 @@ mod app;
 mod cli;
 mod dynamics;
 mod hjr;
+mod names;
 mod pinn;
 mod props;
 mod report;

@@ -449,7 +449,8 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
         bar.set_position((f * 1000.0) as u64);
         bar.set_message(msg.to_string());
     };
-    let report = neurohjr::report::reproduce(&cfg, &models, &mut progress)?;
+    let report =
+        neurohjr::report::reproduce(&cfg, &models, &mut progress).map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     let tables = neurohjr::report::tables(&report);
     let mut md = format!(

@@ -18,7 +18,8 @@ pub use latency::{CalibrationError, LatencyCalibration, LatencyMode};
 pub(crate) use montecarlo::method_controller;
 pub use montecarlo::{METHODS, McMethod, RunRow, monte_carlo_run, perturbation, salt, world_name};
 pub use reproduce::{
-    ModelSource, Progress, Report, ReproduceConfig, ScenarioNetworks, TrainRow, reproduce,
+    ModelSource, Progress, Report, ReproduceConfig, ReproduceError, ScenarioNetworks, TrainRow,
+    reproduce,
 };
 pub use stats::{binomial_cdf, clopper_pearson_upper, mean_std};
 pub use tables::{Table, Tables, reduction_pct, tables};

@@ -1,6 +1,6 @@
 //! `reproduce`: the whole evaluation in one call, its settings and its report.
 
-use super::latency::LatencyCalibration;
+use super::latency::{CalibrationError, LatencyCalibration};
 use super::montecarlo::METHODS;
 use super::unseen::unseen_worlds;
 use super::{
@@ -9,7 +9,7 @@ use super::{
 };
 use crate::hjr::Method;
 use crate::pinn::{PinnWeights, Preset, SwitchRule, TrainConfig, ValueKind};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioError};
 use serde::{Deserialize, Serialize};
 
 /// Settings of a reproduction. Defaults: the paper's protocol.
@@ -191,18 +191,43 @@ pub type ModelSource<'a> =
 /// Progress: a message and the fraction done.
 pub type Progress<'a> = dyn FnMut(&str, f64) + 'a;
 
+/// Why [`reproduce`] refused its settings or stopped; the settings are checked before any work.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReproduceError {
+    /// `runs` outside 1..=100 000.
+    #[error("runs must be in 1..=100000, got {0}")]
+    Runs(usize),
+    /// The latency model's constants are out of range.
+    #[error(transparent)]
+    Calibration(#[from] CalibrationError),
+    /// More than 100 random worlds in Table III.
+    #[error("at most 100 random worlds in the ablation")]
+    TooManyRandomWorlds,
+    /// A world of the evaluation could not be built.
+    #[error("{world}: {source}")]
+    World {
+        /// Which world (`random world 7`, `u-trap`).
+        world: String,
+        /// Why.
+        source: ScenarioError,
+    },
+    /// The [`ModelSource`] failed (a cache that cannot be read or written, a refused training).
+    #[error("{0}")]
+    Model(String),
+}
+
 /// Runs the whole evaluation.
 pub fn reproduce(
     cfg: &ReproduceConfig,
     models: &ModelSource<'_>,
     progress: &mut Progress<'_>,
-) -> Result<Report, String> {
+) -> Result<Report, ReproduceError> {
     if cfg.runs == 0 || cfg.runs > 100_000 {
-        return Err(format!("runs must be in 1..=100000, got {}", cfg.runs));
+        return Err(ReproduceError::Runs(cfg.runs));
     }
-    cfg.calibration.validate().map_err(|e| e.to_string())?;
+    cfg.calibration.validate()?;
     if cfg.ablation_random_seeds.len() > 100 {
-        return Err("at most 100 random worlds in the ablation".into());
+        return Err(ReproduceError::TooManyRandomWorlds);
     }
     let mut train = TrainConfig::preset(cfg.preset);
     if let Some(e) = cfg.epochs {
@@ -214,14 +239,23 @@ pub fn reproduce(
         .collect();
     let mut scenarios = names
         .iter()
-        .map(|name| Scenario::builtin(name).map_err(|e| e.to_string()))
+        .map(|name| {
+            Scenario::builtin(name).map_err(|source| ReproduceError::World {
+                world: name.clone(),
+                source,
+            })
+        })
         .collect::<Result<Vec<_>, _>>()?;
     let builtins = names.len();
     for seed in &cfg.ablation_random_seeds {
         names.push(format!("random-{seed}"));
         scenarios.push(
-            Scenario::random(*seed, 10, crate::scenario::Placement::Corridor(7.0))
-                .map_err(|e| format!("random world {seed}: {e}"))?,
+            Scenario::random(*seed, 10, crate::scenario::Placement::Corridor(7.0)).map_err(
+                |source| ReproduceError::World {
+                    world: format!("random world {seed}"),
+                    source,
+                },
+            )?,
         );
     }
     progress(&format!("networks for {}", names.join(", ")), 0.0);
@@ -240,13 +274,13 @@ pub fn reproduce(
     let mut weights = Vec::new();
     let mut training = Vec::new();
     for ((name, s), result) in names.iter().zip(scenarios).zip(trained) {
-        let (w, seconds, cached) = result?;
+        let (w, seconds, cached) = result.map_err(ReproduceError::Model)?;
         training.push(TrainRow::of(name, &w, seconds, cached));
         weights.push((name.to_string(), s, w));
     }
     let mut reach_weights: Vec<PinnWeights> = Vec::new();
     for (name, result) in names.iter().zip(reach_trained) {
-        let (w, seconds, cached) = result?;
+        let (w, seconds, cached) = result.map_err(ReproduceError::Model)?;
         training.push(TrainRow::of(name, &w, seconds, cached));
         reach_weights.push(w);
     }
@@ -396,7 +430,7 @@ fn unseen_benchmark(
     reach_train: &TrainConfig,
     training: &mut Vec<TrainRow>,
     progress: &mut Progress<'_>,
-) -> Result<Vec<UnseenRow>, String> {
+) -> Result<Vec<UnseenRow>, ReproduceError> {
     let worlds = unseen_worlds(cfg)?;
     if worlds.is_empty() {
         return Ok(Vec::new());
@@ -413,7 +447,7 @@ fn unseen_benchmark(
     });
     let mut nets = Vec::with_capacity(worlds.len());
     for ((name, _), result) in worlds.iter().zip(trained) {
-        let ((w, seconds, cached), wt) = result?;
+        let ((w, seconds, cached), wt) = result.map_err(ReproduceError::Model)?;
         training.push(TrainRow::of(name, &w, seconds, cached));
         if let Some((wt, seconds, cached)) = &wt {
             training.push(TrainRow::of(name, wt, *seconds, *cached));

@@ -1,7 +1,7 @@
 //! The unseen-world benchmark: every method on seeded random worlds that nothing was tuned on,
 //! and on the hard worlds, judged against the grid optimum of each.
 
-use super::{McMethod, ReproduceConfig, Table};
+use super::{McMethod, ReproduceConfig, ReproduceError, Table};
 use crate::hjr::{self, Method, SolveSettings};
 use crate::pinn::{PinnWeights, SwitchRule};
 use crate::scenario::{Placement, Scenario};
@@ -11,21 +11,28 @@ use serde::{Deserialize, Serialize};
 /// The benchmark's worlds for `cfg`: `cfg.unseen` random worlds of 10 discs in the built-ins'
 /// 7 m corridor, seeded `cfg.seed + 1`, `cfg.seed + 2`, … (named `random-<seed>`), then the
 /// hard worlds ([`Scenario::HARD`]); none when `cfg.unseen` is 0.
-pub fn unseen_worlds(cfg: &ReproduceConfig) -> Result<Vec<(String, Scenario)>, String> {
+pub fn unseen_worlds(cfg: &ReproduceConfig) -> Result<Vec<(String, Scenario)>, ReproduceError> {
     if cfg.unseen == 0 {
         return Ok(Vec::new());
     }
     let mut out = Vec::with_capacity(cfg.unseen + Scenario::HARD.len());
     for k in 0..cfg.unseen as u64 {
         let seed = cfg.seed.wrapping_add(1 + k);
-        let s = Scenario::random(seed, 10, Placement::Corridor(7.0))
-            .map_err(|e| format!("random world {seed}: {e}"))?;
+        let s = Scenario::random(seed, 10, Placement::Corridor(7.0)).map_err(|source| {
+            ReproduceError::World {
+                world: format!("random world {seed}"),
+                source,
+            }
+        })?;
         out.push((format!("random-{seed}"), s));
     }
     for name in Scenario::HARD {
         out.push((
             name.to_string(),
-            Scenario::hard(name).map_err(|e| e.to_string())?,
+            Scenario::hard(name).map_err(|source| ReproduceError::World {
+                world: name.to_string(),
+                source,
+            })?,
         ));
     }
     Ok(out)

@@ -135,13 +135,13 @@ fn methods_agree_with_obstacles() {
 #[test]
 fn levelset_does_not_leak_through_a_wall_of_discs() {
     // The `wall` world: overlapping discs across the world with one 2 m passage, and a wall of
-    // small discs (R 1 m, margin 0.5 m, 2 m apart: lenses 0.5 m deep). With the clamp φ ≥ −l
-    // alone the level set crept through the lenses: WENO5 everywhere, mean |ΔT| 3.35 s against
-    // the sweep at 181 nodes (max 23.9 s below the wall); ENO2 inside the discs (the fix before
-    // walls) still 0.42 / 6.5 s on `wall` at 121 nodes and 3.7 / 19.9 s on the small wall at
-    // 241. With walls inside the discs (measured): `wall` 121 / 181 / 241 nodes mean 0.14 /
-    // 0.10 / 0.01 s, max 0.9 / 0.6 / 0.4 s; the small wall ≤ 0.13 s, max ≤ 0.5 s. The bounds
-    // hold that with room and fail for the leak.
+    // small discs (R 1 m, margin 0.5 m, 2 m apart: lenses 0.5 m deep). The level set keeps out
+    // of the discs by walls inside them; with the clamp φ ≥ −l alone it creeps through the
+    // lenses (WENO5 everywhere: mean |ΔT| 3.35 s against the sweep at 181 nodes, max 23.9 s
+    // below the wall; ENO2 inside the discs: 0.42 / 6.5 s on `wall` at 121 nodes, 3.7 / 19.9 s
+    // on the small wall at 241). With the walls (measured): `wall` 121 / 181 / 241 nodes mean
+    // 0.14 / 0.10 / 0.01 s, max 0.9 / 0.6 / 0.4 s; the small wall ≤ 0.13 s, max ≤ 0.5 s. The
+    // bounds hold that with room and fail for the leak.
     let wall = Scenario::hard("wall").unwrap();
     let small = Scenario {
         obstacle_radius: 1.0,

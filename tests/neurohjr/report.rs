@@ -538,7 +538,10 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
     // A bad constant is refused before any work.
     let mut bad = cfg.clone();
     bad.calibration.nn_s_per_eval = -1.0;
-    assert!(reproduce(&bad, &models, &mut |_, _| {}).is_err());
+    assert!(matches!(
+        reproduce(&bad, &models, &mut |_, _| {}),
+        Err(neurohjr::report::ReproduceError::Calibration(_))
+    ));
 }
 
 #[test]
@@ -584,7 +587,16 @@ fn table_three_covers_random_worlds_and_both_switching_rules() {
     // Too many random worlds are refused before any work.
     let mut many = cfg.clone();
     many.ablation_random_seeds = (0..101).collect();
-    assert!(reproduce(&many, &models, &mut |_, _| {}).is_err());
+    assert!(matches!(
+        reproduce(&many, &models, &mut |_, _| {}),
+        Err(neurohjr::report::ReproduceError::TooManyRandomWorlds)
+    ));
+    let mut zero = cfg.clone();
+    zero.runs = 0;
+    assert_eq!(
+        reproduce(&zero, &models, &mut |_, _| {}).map(|_| ()),
+        Err(neurohjr::report::ReproduceError::Runs(0))
+    );
 }
 
 /// Every learned run of [`unseen_runs`] on random worlds `seeds` (NeuroHJR by both rules at

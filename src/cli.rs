@@ -87,9 +87,9 @@ struct SimulateArgs {
     /// absent).
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Sensor range ρ, metres.
-    #[arg(long, default_value_t = 5.0)]
-    sensor_radius: f64,
+    /// Sensor range ρ, metres (`--sensor-radius` is the same flag).
+    #[arg(long, default_value_t = 5.0, visible_alias = "sensor-radius")]
+    sensor_range: f64,
     /// Grid method of the `hjr` controller.
     #[arg(long, default_value = "levelset")]
     method: Method,
@@ -480,7 +480,7 @@ fn reproduce_cmd(args: ReproduceArgs) -> Result<(), String> {
         &out,
         &report.networks,
         &cfg.ablation_scenario,
-        &cfg.ablation_radii,
+        &cfg.ablation_ranges,
         clip,
     )?;
     md.push_str("Figures: ");
@@ -871,7 +871,7 @@ fn simulate_cmd(args: SimulateArgs) -> Result<(), String> {
         scenario,
         controller,
         model,
-        sensor_radius,
+        sensor_range,
         method,
         json,
         no_safety_check,
@@ -879,13 +879,13 @@ fn simulate_cmd(args: SimulateArgs) -> Result<(), String> {
         engage,
     } = args;
     let s = load_scenario(&scenario)?;
-    if !(sensor_radius.is_finite() && sensor_radius >= 0.0) {
+    if !(sensor_range.is_finite() && sensor_range >= 0.0) {
         return Err(format!(
-            "--sensor-radius must be a finite, non-negative number, got {sensor_radius}"
+            "--sensor-range must be a finite, non-negative number, got {sensor_range}"
         ));
     }
     let cfg = RolloutConfig {
-        sensor_range: sensor_radius,
+        sensor_range,
         ..RolloutConfig::default()
     };
     let mut ctrl: Box<dyn Controller> = match controller {

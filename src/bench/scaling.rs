@@ -280,7 +280,7 @@ pub fn run(
                     Some(&w),
                     None,
                     &mc,
-                    mc.sensor_radius,
+                    mc.sensor_range,
                     mc.switch,
                     &methods,
                     run,

@@ -21,8 +21,9 @@ pub struct RunRow {
     pub method: McMethod,
     /// Run index (the same perturbation for both methods).
     pub run: usize,
-    /// Sensor radius, m.
-    pub sensor_radius: f64,
+    /// Sensor range ρ, m.
+    #[serde(alias = "sensor_radius")]
+    pub sensor_range: f64,
     /// NeuroHJR's switching rule (the configured one on the grid HJR's rows).
     #[serde(default)]
     pub switch: SwitchRule,
@@ -168,7 +169,7 @@ pub fn monte_carlo_run(
             scenario: name.to_string(),
             method,
             run: k,
-            sensor_radius: rho,
+            sensor_range: rho,
             switch,
             start,
             metrics: rec.metrics,

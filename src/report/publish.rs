@@ -137,7 +137,7 @@ fn runs_of(r: &Report, method: McMethod, rho: f64, rule: Option<SwitchRule>) -> 
         .filter(|x| {
             crate::scenario::BUILTIN_NAMES.contains(&x.scenario.as_str())
                 && x.method == method
-                && (x.sensor_radius - rho).abs() < 1e-9
+                && (x.sensor_range - rho).abs() < 1e-9
                 && (!method.is_network() || x.switch == rule)
         })
         .collect()
@@ -156,7 +156,7 @@ fn reached_mean(rows: &[&RunRow], f: impl Fn(&RunRow) -> f64) -> Option<f64> {
 /// The mean over the built-ins of (HJR − NeuroHJR) / HJR of `f`'s reached means, %, and
 /// the scenarios it covers (those where both methods reached at least once).
 fn mean_reduction(r: &Report, f: fn(&RunRow) -> f64) -> (Option<f64>, Vec<String>) {
-    let rho = r.config.sensor_radius;
+    let rho = r.config.sensor_range;
     let mut pcts = Vec::new();
     let mut covered = Vec::new();
     for scen in crate::scenario::BUILTIN_NAMES {
@@ -213,7 +213,7 @@ fn counts(rows: &[&RunRow]) -> (usize, usize, usize, usize) {
 /// The paper's five claims against a paper-preset report, with the scaling study.
 pub fn claims(paper: &Report, scaling: &Scaling) -> Result<Vec<Claim>, PublishError> {
     use super::tables::{PAPER_LENGTH_EFFICIENCY, PAPER_SENSOR, PAPER_TIME_REDUCTION};
-    let rho = paper.config.sensor_radius;
+    let rho = paper.config.sensor_range;
     let nn = runs_of(paper, McMethod::NeuroHjr, rho, None);
     let hj = runs_of(paper, McMethod::Hjr, rho, None);
     if nn.is_empty() || hj.is_empty() {
@@ -461,10 +461,10 @@ pub fn readme_block(
          --scaling`:\n\n",
         paper.config.runs,
         paper.config.preset.name(),
-        paper.config.sensor_radius
+        paper.config.sensor_range
     );
     s.push_str(&claims_table(&claims));
-    let methods = methods_table(interactive, interactive.config.sensor_radius);
+    let methods = methods_table(interactive, interactive.config.sensor_range);
     if !methods.is_empty() {
         s.push_str(&format!(
             "\nAll three methods once from the start of {worlds} worlds no setting was tuned on \
@@ -689,7 +689,7 @@ fn preset_section(r: &Report, heading: &str, training: &str, names: &[&str]) -> 
          NeuroHJR switching `{}` (Table III: both rules).\n\n",
         c.hjr_method.name(),
         c.runs,
-        c.sensor_radius,
+        c.sensor_range,
         c.switch.name()
     );
     s.push_str(&tables_md(r, names));

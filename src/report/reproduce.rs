@@ -21,10 +21,12 @@ pub struct ReproduceConfig {
     pub preset: Preset,
     /// Latency model. Default modeled.
     pub latency: LatencyMode,
-    /// Sensor radius of Tables I, II and the safety table, m. Default 5.
-    pub sensor_radius: f64,
-    /// Sensor radii of Table III. Default 3, 5, 7.
-    pub ablation_radii: Vec<f64>,
+    /// Sensor range ρ of Tables I, II and the safety table, m. Default 5.
+    #[serde(alias = "sensor_radius")]
+    pub sensor_range: f64,
+    /// Sensor ranges of Table III, m. Default 3, 5, 7.
+    #[serde(alias = "ablation_radii")]
+    pub ablation_ranges: Vec<f64>,
     /// Scenario of Table III. Default scenario-2.
     pub ablation_scenario: String,
     /// Start perturbation, uniform ±this per axis, m. Default 0.5.
@@ -78,8 +80,8 @@ impl Default for ReproduceConfig {
             runs: 50,
             preset: Preset::Paper,
             latency: LatencyMode::Modeled,
-            sensor_radius: 5.0,
-            ablation_radii: vec![3.0, 5.0, 7.0],
+            sensor_range: 5.0,
+            ablation_ranges: vec![3.0, 5.0, 7.0],
             ablation_scenario: "scenario-2".into(),
             start_jitter: 0.5,
             sensor_sigma: 0.05,
@@ -308,15 +310,15 @@ pub fn reproduce(
             s,
             w,
             wt: reach_weights.get(i),
-            rho: cfg.sensor_radius,
+            rho: cfg.sensor_range,
             switch: cfg.switch,
             methods: &METHODS,
         });
     }
     for (i, (name, s, w)) in weights.iter().chain(&extra).enumerate() {
         let builtin = i < weights.len();
-        for rho in &cfg.ablation_radii {
-            if !builtin || (*rho - cfg.sensor_radius).abs() > 1e-12 {
+        for rho in &cfg.ablation_ranges {
+            if !builtin || (*rho - cfg.sensor_range).abs() > 1e-12 {
                 jobs.push(Job {
                     name,
                     s,

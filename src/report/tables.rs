@@ -93,7 +93,7 @@ fn select_rule<'a>(
         .filter(|x| {
             x.scenario == scen
                 && x.method == method
-                && (x.sensor_radius - rho).abs() < 1e-9
+                && (x.sensor_range - rho).abs() < 1e-9
                 && (!method.is_network() || x.switch == rule)
         })
         .collect()
@@ -140,7 +140,7 @@ fn reached(rows: &[&RunRow]) -> String {
 
 /// Builds Tables I–III, safety, accuracy, verification and training from a report.
 pub fn tables(r: &Report) -> Tables {
-    let rho = r.config.sensor_radius;
+    let rho = r.config.sensor_range;
     let names = crate::scenario::BUILTIN_NAMES;
     let mut out = Vec::new();
     for (name, title, f, paper, paper_pct, unit, digits) in [
@@ -236,7 +236,7 @@ pub fn tables(r: &Report) -> Tables {
     }
     for &scen in &worlds {
         for rule in SwitchRule::ALL {
-            for rho in &r.config.ablation_radii {
+            for rho in &r.config.ablation_ranges {
                 let nn = select_rule(r, scen, McMethod::NeuroHjr, *rho, rule);
                 let hj = select(r, scen, McMethod::Hjr, *rho);
                 let nt = select(r, scen, McMethod::NeuroHjrTAlone, *rho);

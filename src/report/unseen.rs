@@ -88,13 +88,13 @@ pub fn unseen_runs(
     let optimum_s = hjr::solve(s, &SolveSettings::new(Method::Sweep, cfg.accuracy_nodes))
         .map_or(f64::NAN, |g| g.interpolate(s.start));
     // (method, the rule, ρ): the grid HJR and NeuroHJR-T alone have no rule of their own.
-    let mut plan = vec![(McMethod::Hjr, cfg.switch, cfg.sensor_radius)];
+    let mut plan = vec![(McMethod::Hjr, cfg.switch, cfg.sensor_range)];
     for rule in SwitchRule::ALL {
-        for &rho in &cfg.ablation_radii {
+        for &rho in &cfg.ablation_ranges {
             plan.push((McMethod::NeuroHjr, rule, rho));
         }
     }
-    plan.push((McMethod::NeuroHjrTAlone, cfg.switch, cfg.sensor_radius));
+    plan.push((McMethod::NeuroHjrTAlone, cfg.switch, cfg.sensor_range));
     plan.into_iter()
         .filter_map(|(method, switch, rho)| {
             let net = if method.is_reach() { wt } else { Some(w) };

@@ -61,7 +61,7 @@ fn verify_starts(name: &str, s: &Scenario, cfg: &ReproduceConfig) -> Vec<Point> 
 
 /// The verification's rollouts: a controller made by `make` driven from each of the
 /// `cfg.verify_k` uniform safe starts of [`verify`] (the same starts in every run, on all cores
-/// natively), sensor range `cfg.sensor_radius`; each start with its run's metrics, in order.
+/// natively), sensor range `cfg.sensor_range`; each start with its run's metrics, in order.
 /// [`verify`] rolls out a network's own controller; experiments pass their own settings.
 pub fn verify_runs(
     name: &str,
@@ -73,7 +73,7 @@ pub fn verify_runs(
     let metrics = crate::par::map(&starts, |p| {
         let mut c = make();
         let rc = RolloutConfig {
-            sensor_range: cfg.sensor_radius,
+            sensor_range: cfg.sensor_range,
             ..Default::default()
         };
         rollout(s, *p, None, c.as_mut(), &rc).metrics

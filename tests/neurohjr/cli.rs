@@ -558,7 +558,7 @@ fn hostile_numbers_are_refused_with_one_line_naming_the_argument() {
         ),
         (
             vec!["simulate", "--scenario", s, "--controller", "straight"],
-            "--sensor-radius",
+            "--sensor-range",
             &["nan", "inf", "-1"],
         ),
         (
@@ -595,6 +595,19 @@ fn hostile_numbers_are_refused_with_one_line_naming_the_argument() {
             refused_in_one_line(&args, arg.trim_start_matches('-'));
         }
     }
+    // `--sensor-radius` is the same flag, refused under its one name.
+    refused_in_one_line(
+        &[
+            "simulate",
+            "--scenario",
+            s,
+            "--controller",
+            "straight",
+            "--sensor-radius",
+            "nan",
+        ],
+        "sensor-range",
+    );
 }
 
 #[test]

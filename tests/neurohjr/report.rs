@@ -216,7 +216,7 @@ fn check_quick_tables(
             .filter(|r| {
                 r.scenario == row[0]
                     && r.method.name() == row[1]
-                    && r.sensor_radius == 5.0
+                    && r.sensor_range == 5.0
                     && (!r.method.is_network() || r.switch == report.config.switch)
             })
             .collect();
@@ -496,7 +496,7 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
     let cfg = ReproduceConfig {
         runs: 2,
         preset: neurohjr::pinn::Preset::Interactive,
-        ablation_radii: vec![5.0],
+        ablation_ranges: vec![5.0],
         verify_k: 2,
         accuracy_nodes: 31,
         // The sweep replans in a fraction of the level set's time; the latency model is the same.
@@ -547,7 +547,7 @@ fn modelled_latency_is_deterministic_and_linear_in_its_constants() {
 #[test]
 fn table_three_covers_random_worlds_and_both_switching_rules() {
     let cfg = ReproduceConfig {
-        ablation_radii: vec![3.0, 7.0],
+        ablation_ranges: vec![3.0, 7.0],
         ablation_random_seeds: vec![5],
         accuracy_nodes: 11,
         ..bookkeeping_config()
@@ -767,7 +767,7 @@ fn the_claims_follow_the_runs_and_the_scaling_study() {
     let nn: Vec<_> = r
         .runs
         .iter()
-        .filter(|x| x.method == McMethod::NeuroHjr && x.sensor_radius == 5.0)
+        .filter(|x| x.method == McMethod::NeuroHjr && x.sensor_range == 5.0)
         .filter(|x| x.switch == r.config.switch)
         .collect();
     let collided = nn.iter().filter(|x| x.metrics.collided).count();
@@ -948,4 +948,27 @@ fn the_readme_block_holds_the_claims_and_the_unseen_worlds_at_a_glance() {
             .unwrap()
             .contains("All three methods")
     );
+}
+
+#[test]
+fn reports_written_under_the_old_sensor_radius_names_still_load() {
+    // One name now, `sensor_range`: a report's settings and rows written as `sensor_radius` /
+    // `ablation_radii` load as it.
+    let cfg = serde_json::to_value(ReproduceConfig::default()).unwrap();
+    assert_eq!(cfg["sensor_range"], 5.0, "{cfg}");
+    let mut old = cfg.as_object().unwrap().clone();
+    old.remove("sensor_range");
+    old.remove("ablation_ranges");
+    old.insert("sensor_radius".into(), 7.0.into());
+    old.insert("ablation_radii".into(), serde_json::json!([3.0, 7.0]));
+    let back: ReproduceConfig = serde_json::from_value(old.into()).unwrap();
+    assert_eq!(back.sensor_range, 7.0);
+    assert_eq!(back.ablation_ranges, vec![3.0, 7.0]);
+    let (r, _) = report_with_unseen();
+    let row = serde_json::to_value(&r.runs[0]).unwrap();
+    let mut old = row.as_object().unwrap().clone();
+    let rho = old.remove("sensor_range").unwrap();
+    old.insert("sensor_radius".into(), rho.clone());
+    let back: neurohjr::report::RunRow = serde_json::from_value(old.into()).unwrap();
+    assert_eq!(serde_json::json!(back.sensor_range), rho);
 }

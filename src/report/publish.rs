@@ -708,10 +708,11 @@ pub fn results_page(inp: &ResultsInput<'_>) -> Result<String, PublishError> {
          generator in src/report/publish.rs, not this file. -->\n\n",
     );
     s.push_str(&format!(
-        "Every figure on this page comes from one run of `{}bash scripts/results.sh` on {}. The \
-         paper's own figures are quoted as it prints them, in columns marked *paper*.\n\n",
-        if inp.paper.is_some() { "" } else { "PAPER=0 " },
-        inp.machine.describe()
+        "Every figure on this page comes from the commands below, run on {} (`{}bash \
+         scripts/results.sh` runs them all and writes this page). The paper's own figures are \
+         quoted as it prints them, in columns marked *paper*.\n\n",
+        inp.machine.describe(),
+        if inp.paper.is_some() { "" } else { "PAPER=0 " }
     ));
     s.push_str("| command | what | wall time |\n|---|---|---|\n");
     if let Some(paper) = inp.paper {

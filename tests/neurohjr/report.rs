@@ -854,7 +854,7 @@ fn the_results_and_performance_pages_hold_every_table_figure_and_benchmark() {
     .unwrap();
     assert!(!partial.contains("## Paper preset"), "{partial}");
     assert!(partial.contains("without the paper preset's reproduction"));
-    assert!(partial.contains("one run of `PAPER=0 bash scripts/results.sh`"));
+    assert!(partial.contains("(`PAPER=0 bash scripts/results.sh` runs them all"));
     assert!(
         partial.contains("The reproduction charges") && !partial.contains("Both reproductions")
     );

@@ -218,6 +218,17 @@ pub enum ReproduceError {
     Model(String),
 }
 
+/// The evaluation's random world `seed`: 10 discs in the built-ins' 7 m corridor (Table III's
+/// `random-<seed>` worlds and the unseen-world benchmark's).
+pub(super) fn random_world(seed: u64) -> Result<Scenario, ReproduceError> {
+    Scenario::random(seed, 10, crate::scenario::Placement::Corridor(7.0)).map_err(|source| {
+        ReproduceError::World {
+            world: format!("random world {seed}"),
+            source,
+        }
+    })
+}
+
 /// Runs the whole evaluation.
 pub fn reproduce(
     cfg: &ReproduceConfig,
@@ -251,14 +262,7 @@ pub fn reproduce(
     let builtins = names.len();
     for seed in &cfg.ablation_random_seeds {
         names.push(format!("random-{seed}"));
-        scenarios.push(
-            Scenario::random(*seed, 10, crate::scenario::Placement::Corridor(7.0)).map_err(
-                |source| ReproduceError::World {
-                    world: format!("random world {seed}"),
-                    source,
-                },
-            )?,
-        );
+        scenarios.push(random_world(*seed)?);
     }
     progress(&format!("networks for {}", names.join(", ")), 0.0);
     let trained = crate::par::map(&scenarios, |s| models(s, &train));

@@ -4,7 +4,7 @@
 use super::{McMethod, ReproduceConfig, ReproduceError, Table};
 use crate::hjr::{self, Method, SolveSettings};
 use crate::pinn::{PinnWeights, SwitchRule};
-use crate::scenario::{Placement, Scenario};
+use crate::scenario::Scenario;
 use crate::sim::{Metrics, Reason, RolloutConfig, rollout};
 use serde::{Deserialize, Serialize};
 
@@ -18,12 +18,7 @@ pub fn unseen_worlds(cfg: &ReproduceConfig) -> Result<Vec<(String, Scenario)>, R
     let mut out = Vec::with_capacity(cfg.unseen + Scenario::HARD.len());
     for k in 0..cfg.unseen as u64 {
         let seed = cfg.seed.wrapping_add(1 + k);
-        let s = Scenario::random(seed, 10, Placement::Corridor(7.0)).map_err(|source| {
-            ReproduceError::World {
-                world: format!("random world {seed}"),
-                source,
-            }
-        })?;
+        let s = super::reproduce::random_world(seed)?;
         out.push((format!("random-{seed}"), s));
     }
     for name in Scenario::HARD {
